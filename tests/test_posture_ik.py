@@ -111,9 +111,14 @@ def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_l
 
 
 def test_compiled_solver_gives_the_same_iterates_as_the_sx_virtual_machine(ik_left, monkeypatch):
-    """The cached C build of the NLP and CasADi's own evaluation agree to the last bit."""
+    """The cached C build of the NLP and CasADi's own evaluation agree to the last bit (and the
+    build is in use: it once failed to load and fell back to the SX VM unnoticed)."""
+    from planecal.candidates.jit import _compiler, is_compiled
+
+    assert is_compiled(ik_left.solver) == (_compiler() is not None)
     monkeypatch.setenv("PLANECAL_JIT", "0")
     vm = PostureIK("left", BENCH)
+    assert not is_compiled(vm.solver)
     rng = np.random.default_rng(11)
     for target in TARGETS[:2]:
         q_ref = ik_left.random_draw(rng)
