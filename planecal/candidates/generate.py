@@ -35,6 +35,9 @@ TASK_ATTEMPTS = 4
 CHECKPOINT_EVERY_S = 10.0
 PRIOR_ACCEPTANCE = 0.3
 """Acceptance rate assumed for a target's first round (measured: 0.2-0.6 on the paper table)."""
+ROUND_AIM = 0.9
+"""A round runs this fraction of the attempts its target's quota is expected to need: a short
+round costs one more round (a few ms of idle workers), an overlong one wasted attempts."""
 
 
 @dataclass
@@ -51,13 +54,23 @@ class TargetState:
     status: str = "open"
 
     def plan(self, probe: int) -> int:
-        """How many more attempts this round: the first round at most the probe; then the quota
-        over the acceptance rate seen so far; while none succeeded, up to the probe only."""
+        """How many more attempts this round: the first round at most the probe; while none
+        succeeded, up to the probe only; then ``ROUND_AIM`` x the attempts the acceptance rate
+        seen so far says the rest of the quota needs, at most as many as done so far.
+
+        Aiming short and growing at most 2x per round keeps the surplus small: a noisy rate
+        from a 24-attempt probe (4 in 24 on a target that accepts 1 in 3) once made a round of
+        548 attempts, and the surplus was 25 % of the paper pool's attempts (measured; a
+        simulation of these rules on the measured per-target rates: 1.9 % over the attempts
+        that the quotas need, in ~7 rounds).
+        """
         need = self.quota - self.accepted
-        rate = self.accepted / self.done if self.accepted else PRIOR_ACCEPTANCE
-        n = math.ceil(1.15 * need / rate) + 2
         if not self.accepted:
+            n = math.ceil(1.15 * need / PRIOR_ACCEPTANCE) + 2
             n = min(n, probe) if self.done == 0 else max(0, probe - self.done)
+        else:
+            n = math.ceil(ROUND_AIM * need * self.done / self.accepted) + 1
+            n = min(n, max(probe, self.done))
         return max(0, min(n, self.max_attempts - self.done))
 
     def update(self, store: AttemptStore, probe: int) -> None:
