@@ -24,7 +24,9 @@ the drawn legs give it from each standing foot. Plus a soft thigh-separation ter
 stand 12 mm apart at half-sitting, and thigh-thigh contact closer than the clearance was the
 first rejection reason (59 % of the self-collisions, measured); a squared hinge on a few hull
 points of each thigh crossing the pelvis's sagittal plane (zero while they stay ``thigh_gap_m``
-on their own side) raised the acceptance from ~36 % to ~52 % at the same IPOPT iterations.
+on their own side) raised the acceptance from ~36 % to ~52 % at the same IPOPT iterations;
+a 10 mm gap at a weight of 1e4 (was 4 mm, 1e3) took it from 45 % to 55 % on a 720-attempt paper
+run (IPOPT iterations per accepted candidate 60 -> 51, measured; 16 mm or 3e4 did worse).
 As constraints the same points slowed IPOPT more than they saved (measured). The target and the
 draw are solver parameters, so the solver is built once and reused; IPOPT's iteration and
 wall-time limits bound every solve.
@@ -77,8 +79,8 @@ class IKSettings:
     joint_margin_rad: float = 0.05
     com_margin_m: float = 0.03
     yaw_range_rad: tuple[float, float] = (-np.pi, np.pi)
-    thigh_gap_m: float = 0.004
-    thigh_weight: float = 1000.0
+    thigh_gap_m: float = 0.010
+    thigh_weight: float = 1.0e4
     max_iterations: int = 40
     time_budget_s: float = 0.5
     constraint_tolerance: float = 1e-10
