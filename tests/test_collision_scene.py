@@ -69,3 +69,32 @@ def test_only_the_touching_fingertips_may_touch_the_table(collision_scene):
     assert as_left.table_m > 1e-3
     assert abs(as_right.table_m) < 1e-6
     assert finger_name("left", 0)[:-1] in "".join(as_right.table_pair)
+
+
+def test_the_sphere_bounded_search_finds_the_all_pairs_minimum_whatever_the_query_order(
+        collision_scene):
+    """Clearances from the pairs the bounding spheres leave equal, bit for bit, the minimum over
+    every pair computed on fresh geometry data (no GJK warm start), on clear and penetrating
+    postures queried in a shuffled order."""
+    import pinocchio as pin
+
+    sc = collision_scene
+    rng = np.random.default_rng(5)
+    q0 = np.r_[half_sitting_base_pose(), _q(sc, half_sitting())]
+    Q = [np.r_[q0[:7], q0[7:] + rng.normal(0.0, s, q0.size - 7)]
+         for s in (0.0, 0.1, 0.3, 0.6) for _ in range(6)]
+    sides = ["left", "right"] * (len(Q) // 2)
+    ref = []
+    for q, side in zip(Q, sides):
+        gd = pin.GeometryData(sc.geom)
+        pin.computeDistances(sc.model, sc.data, sc.geom, gd, q)
+        d = np.array([r.min_distance for r in gd.distanceResults])
+        touching = {finger_name(side, i) for i in range(3)}
+        names = [(sc.geom.geometryObjects[cp.first].name, sc.geom.geometryObjects[cp.second].name)
+                 for cp in sc.geom.collisionPairs]
+        table = [k for k, pair in enumerate(names) if "table" in pair and not touching & set(pair)]
+        ref.append((d[:sc.n_pairs[0]].min(), d[table].min()))
+    assert min(r[0] for r in ref) < 0 < max(r[0] for r in ref)  # penetrating and clear ones
+    for i in rng.permutation(len(Q)):
+        c = sc.clearance(Q[i], sides[i])
+        assert (c.self_m, c.table_m) == ref[i]

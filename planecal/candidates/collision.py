@@ -14,6 +14,12 @@ are removed. The bench adds:
 
 The fingertips of the contacting hand are the only robot geometry allowed to touch the table;
 every other pair must stay at least a minimum clearance apart.
+
+A query computes exact distances (GJK/EPA) only for the pairs that can hold the minimum: every
+pair's distance is bounded below by its bounding spheres' distance, and pairs are visited in the
+order of that bound until the bound passes the smallest distance found (~53 of 811 pairs on pool
+postures; the same minimum as all pairs, 2.8 -> 0.64 ms per posture, measured; most of the old
+time was building fresh geometry data per query and reading back every pair's result).
 """
 
 from __future__ import annotations
@@ -31,6 +37,9 @@ from models.talos import SHARE_DIR
 
 REPLACED_GRIPPER_PARTS = ("_inner_", "_fingertip_")
 TABLE_NAME = "table"
+BOUND_SLACK_M = 1e-4
+"""A pair is skipped only when its sphere bound exceeds the smallest distance found by this much
+(GJK's distances are exact to ~1e-6 m, the bound is exact)."""
 
 
 def finger_name(side: str, i: int) -> str:
@@ -141,7 +150,17 @@ class CollisionScene:
         for i in robot_ids:
             self.geom.addCollisionPair(pin.CollisionPair(i, table_id))
         self._names = [g.name for g in self.geom.geometryObjects]
-        self._allowed = {side: self._allowed_pairs(side) for side in ("left", "right")}
+        pairs = np.array([(cp.first, cp.second) for cp in self.geom.collisionPairs])
+        self._first, self._second = pairs[:, 0], pairs[:, 1]
+        self._sphere_center, self._sphere_radius = self._bounding_spheres()
+        allowed = {side: set(self._allowed_pairs(side)) for side in ("left", "right")}
+        self._table_pairs = {side: np.array([k for k in range(self._n_self, len(pairs))
+                                             if k not in allowed[side]]) for side in allowed}
+        self._self_pairs = np.arange(self._n_self)
+        self._gd = pin.GeometryData(self.geom)
+        request = self._gd.distanceRequests[0]
+        self._fresh_guess = (request.cached_gjk_guess.copy(),
+                             request.cached_support_func_guess.copy())
 
     def _add_fingers(self, side: str) -> None:
         tool = self.model.frames[self.model.getFrameId(get_chain(side).tool_frame)]
@@ -178,14 +197,34 @@ class CollisionScene:
         return [k for k, cp in enumerate(self.geom.collisionPairs) if k >= self._n_self
                 and {self._names[cp.first], self._names[cp.second]} & allowed]
 
-    def _geometry_data(self, contact_side: str) -> pin.GeometryData:
-        """Fresh geometry data per query: coal warm-starts GJK from the previous query's support
-        points, which moves distances by up to ~1e-6 m with the order of queries (measured);
-        fresh data makes a posture's clearance depend on the posture alone."""
-        data = pin.GeometryData(self.geom)
-        for k in self._allowed[contact_side]:
-            data.deactivateCollisionPair(k)
-        return data
+    def _bounding_spheres(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per geometry: centre (in its own frame) [m] and radius [m] of a sphere holding it
+        (the sphere around its local bounding box)."""
+        centers, radii = [], []
+        for g in self.geom.geometryObjects:
+            g.geometry.computeLocalAABB()
+            centers.append(np.array(g.geometry.aabb_center))
+            radii.append(float(g.geometry.aabb_radius))
+        return np.array(centers), np.array(radii)
+
+    def _pair_distance(self, k: int) -> float:
+        """Exact distance of pair k at the current placements, independent of earlier queries:
+        coal warm-starts GJK from the previous query's support points, which moves distances by
+        up to ~1e-6 m with the order of queries (measured), so the guesses are reset first."""
+        request = self._gd.distanceRequests[int(k)]
+        request.cached_gjk_guess, request.cached_support_func_guess = self._fresh_guess
+        return float(pin.computeDistance(self.geom, self._gd, int(k)).min_distance)
+
+    def _smallest(self, pairs: np.ndarray, bound: np.ndarray) -> tuple[float, int]:
+        """Smallest exact distance over ``pairs`` and its pair, visiting pairs by bound."""
+        best, best_k = np.inf, -1
+        for k in pairs[np.argsort(bound[pairs], kind="stable")]:
+            if bound[k] > best + BOUND_SLACK_M:
+                break
+            d = self._pair_distance(k)
+            if d < best:
+                best, best_k = d, int(k)
+        return best, best_k
 
     @property
     def n_pairs(self) -> tuple[int, int]:
@@ -194,15 +233,17 @@ class CollisionScene:
 
     def clearance(self, q_free_flyer: np.ndarray, contact_side: str) -> Clearance:
         """Smallest self and table distances [m] at a free-flyer configuration."""
-        gd = self._geometry_data(get_chain(contact_side).side)
-        pin.computeDistances(self.model, self.data, self.geom, gd, np.asarray(q_free_flyer))
-        d = np.array([r.min_distance for r in gd.distanceResults])
-        active = np.asarray(gd.activeCollisionPairs, dtype=bool)
-        d = np.where(active, d, np.inf)
-        k_self = int(np.argmin(d[:self._n_self]))
-        k_table = self._n_self + int(np.argmin(d[self._n_self:]))
-        return Clearance(float(d[k_self]), float(d[k_table]), self._pair(k_self),
-                         self._pair(k_table))
+        side = get_chain(contact_side).side
+        pin.updateGeometryPlacements(self.model, self.data, self.geom, self._gd,
+                                     np.asarray(q_free_flyer, dtype=float))
+        centers = np.array([M.rotation @ c + M.translation
+                            for M, c in zip(self._gd.oMg, self._sphere_center)])
+        r = self._sphere_radius
+        bound = (np.linalg.norm(centers[self._first] - centers[self._second], axis=1)
+                 - r[self._first] - r[self._second])
+        self_m, k_self = self._smallest(self._self_pairs, bound)
+        table_m, k_table = self._smallest(self._table_pairs[side], bound)
+        return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table))
 
     def _pair(self, k: int) -> tuple[str, str]:
         cp = self.geom.collisionPairs[k]

@@ -109,7 +109,10 @@ class IKSolution:
     base_pose: np.ndarray
     """base_link in the world: xyz [m] + quaternion xyzw."""
     residual: float
-    """Largest equality-constraint violation [m or rad]."""
+    """Largest violation [m or rad] of the equality constraints and of the contact frame's
+    orientation rows (its z away from the table, its yaw range): an iteration-limited solve can
+    meet the equalities with the hand upside down (z into the table), a local minimum of the
+    infeasibility that nothing after the IK checked as such."""
     com_margin_m: float
     """CoM projection's distance inside the full support polygon [m]."""
     yaw_rad: float
@@ -186,6 +189,7 @@ class PostureIK:
                  / ca.DM(self.kin.effort_limits(arm)) if arm else ca.SX(0, 1))
         g_eq, g_in = ca.vertcat(*g_eq), ca.vertcat(*g_in)
         self._n_eq, n_in = g_eq.shape[0], g_in.shape[0]
+        self._contact_rows = slice(self._n_eq + g_com.shape[0], self._n_eq + n_in)
         cost = ca.sumsqr(x[6:] - q_ref)
         if s.thigh_weight > 0:
             cost = cost + s.thigh_weight * _thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
@@ -242,7 +246,7 @@ class PostureIK:
         quat = pin.Quaternion(pin.exp3(x[3:6])).coeffs()  # xyzw
         return IKSolution(
             status=str(stats["return_status"]), q=q, base_pose=np.r_[x[0:3], quat],
-            residual=float(np.abs(g[:self._n_eq]).max()),
+            residual=float(max(np.abs(g[:self._n_eq]).max(), g[self._contact_rows].max())),
             com_margin_m=float(self.polygon.margin_m(com_xy)), yaw_rad=float(yaw[0]),
             iterations=int(stats["iter_count"]), solve_s=solve_s, torque_ratio=float(torque[0]))
 
