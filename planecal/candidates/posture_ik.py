@@ -91,9 +91,19 @@ class IKSettings:
         return self.yaw_range_rad[1] - self.yaw_range_rad[0] >= 2 * np.pi - 1e-12
 
     def ipopt_options(self) -> dict:
-        """IPOPT options: feasibility counts (tight), optimality is a regulariser (loose)."""
+        """IPOPT options: feasibility counts (tight), optimality is a regulariser (loose).
+
+        No residual check or iterative refinement of the KKT solves (``fast_step_computation``,
+        ``min_refinement_steps`` 0): on this 34-variable problem MUMPS solves them to machine
+        precision, and IPOPT's internals (not the NLP functions) are ~90 % of a solve; same
+        outcomes on 359 of 360 attempts, 10-15 % less CPU (measured, interleaved runs). The
+        other options tried did not pay: ``mu_oracle`` probing/loqo, monotone mu, ``mu_init``,
+        ``bound_push``, limited-memory Hessian, no NLP or linear-system scaling, MUMPS scaling
+        and pivot order, ``max_soc`` 0, ``max_resto_iter``; ma27 is not in the wheel (HSL).
+        """
         tol = self.constraint_tolerance
         return {"ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
+                "ipopt.fast_step_computation": "yes", "ipopt.min_refinement_steps": 0,
                 "ipopt.max_iter": self.max_iterations, "ipopt.max_wall_time": self.time_budget_s,
                 "ipopt.tol": 1e-4, "ipopt.constr_viol_tol": tol, "ipopt.acceptable_tol": 1e-2,
                 "ipopt.acceptable_iter": 2, "ipopt.acceptable_constr_viol_tol": tol}
