@@ -59,6 +59,11 @@ def main() -> None:
     cpu = stats["attempt_cpu_s"]
     print(f"CPU time of the attempts: {cpu:.1f} s = {1e3 * cpu / len(pool):.1f} ms per candidate;"
           f" on {stats['workers']} idle cores that is {cpu / stats['workers']:.1f} s")
+    acc = stats["accepted"]
+    d = stats["attempt_cpu_time_s"]
+    print(f"accepted attempts: {acc} ({acc - len(pool)} beyond the quotas), "
+          f"{1e3 * cpu / max(1, acc):.1f} ms CPU per accepted attempt; CPU per attempt [ms]: "
+          + ", ".join(f"{k} {1e3 * d[k]:.1f}" for k in ("p10", "p50", "p90", "p99", "max")))
     for label in ("all", "accepted"):
         d = stats["solve_time_s"][label]
         it = stats["iterations"][label]

@@ -147,3 +147,52 @@ def test_thigh_separation_term_is_zero_at_half_sitting_and_grows_as_a_thigh_cros
         q1[kin.joint_index("leg_left_2_joint")] = roll
         values.append(float(f(q1)))
     assert 0 < values[0] < values[1] < values[2]
+
+
+def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_towards_a_limit(
+        ik_left):
+    """Matched with coal: with arm_<s>_1_joint ``shoulder_keep_rad`` or more off its limits the
+    upper arm clears the chest by the 5 mm clearance whatever arm_<s>_2_joint, and at the
+    margin-shrunk limit it does not; the term is 0 in between and grows towards each limit."""
+    import casadi as ca
+    import pinocchio as pin
+
+    from planecal.candidates.collision import CollisionScene
+    from planecal.candidates.posture_ik import SHOULDER_JOINTS
+
+    s = ik_left.settings
+    scene = CollisionScene(BENCH)
+    m, names = scene.model, [g.name for g in scene.geom.geometryObjects]
+    gd = pin.GeometryData(scene.geom)
+    x = ca.SX.sym("q", len(ik_left.free))
+    penalty = ca.Function("pen", [x], [ik_left._shoulder_penalty(x)])
+    q_mid = 0.5 * (ik_left.lower + ik_left.upper)
+    assert float(penalty(q_mid)) == 0.0
+    for joint in SHOULDER_JOINTS:
+        side = joint.split("_")[1]
+        k = next(i for i, cp in enumerate(scene.geom.collisionPairs)
+                 if {names[cp.first], names[cp.second]} == {f"arm_{side}_2_link_0",
+                                                            "torso_2_link_0"})
+        i1 = m.joints[m.getJointId(joint)].idx_q
+        i2 = m.joints[m.getJointId(f"arm_{side}_2_joint")].idx_q
+        lo, hi = m.lowerPositionLimit[i1], m.upperPositionLimit[i1]
+
+        def clearance_m(q1, i1=i1, i2=i2, k=k):
+            q = pin.neutral(m)
+            q[i1], out = q1, []
+            for q2 in np.linspace(m.lowerPositionLimit[i2], m.upperPositionLimit[i2], 40):
+                q[i2] = q2
+                pin.updateGeometryPlacements(m, scene.data, scene.geom, gd, q)
+                out.append(pin.computeDistance(scene.geom, gd, k).min_distance)
+            return min(out)
+
+        for q1, inward in ((lo, 1.0), (hi, -1.0)):
+            assert clearance_m(q1 + inward * s.shoulder_keep_rad) >= 0.005
+            assert clearance_m(q1 + inward * s.joint_margin_rad) < 0.005
+            j = ik_left.free_joint_names.index(joint)
+            values = []
+            for off in (s.shoulder_keep_rad, 0.1, 0.08, s.joint_margin_rad):
+                q = q_mid.copy()
+                q[j] = q1 + inward * off
+                values.append(float(penalty(q)))
+            assert values[0] == 0.0 and 0 < values[1] < values[2] < values[3]

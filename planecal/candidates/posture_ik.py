@@ -27,7 +27,10 @@ points of each thigh crossing the pelvis's sagittal plane (zero while they stay 
 on their own side) raised the acceptance from ~36 % to ~52 % at the same IPOPT iterations;
 a 10 mm gap at a weight of 1e4 (was 4 mm, 1e3) took it from 45 % to 55 % on a 720-attempt paper
 run (IPOPT iterations per accepted candidate 60 -> 51, measured; 16 mm or 3e4 did worse).
-As constraints the same points slowed IPOPT more than they saved (measured). The target and the
+As constraints the same points slowed IPOPT more than they saved (measured). A soft shoulder
+term likewise keeps each ``arm_<s>_1_joint`` off the last 0.12 rad before its limits, where the
+upper arm passes within the clearance of the chest (`SHOULDER_JOINTS`): acceptance 55 -> 58 %,
+IPOPT iterations per accepted candidate 51 -> 49 (720 attempts, measured). The target and the
 draw are solver parameters, so the solver is built once and reused; IPOPT's iteration and
 wall-time limits bound every solve.
 """
@@ -54,6 +57,12 @@ from planecal.paths import cache_root
 FIXED_JOINT_PREFIXES = ("gripper_", "head_")
 """Joints held at 0: the grippers (the bench gripper is rigid) and the head (plays no part)."""
 FEET = {"left": "left_sole_link", "right": "right_sole_link"}
+SHOULDER_JOINTS = ("arm_left_1_joint", "arm_right_1_joint")
+"""The upper arm's hull (``arm_<s>_2_link``) passes ~3 mm in front of the chest's
+(``torso_2_link``) with ``arm_<s>_1_joint`` at either limit less the 0.05 rad margin, and 5 mm
+or more only from ~0.12 rad off it, whatever ``arm_<s>_2_joint`` (the pair's distance depends on
+these two joints alone; measured with coal): the first self-collision pair (21 %) once the thighs
+were kept apart."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +77,9 @@ class IKSettings:
         thigh_gap_m: distance [m] from the pelvis's sagittal plane under which a thigh hull point
             is penalised.
         thigh_weight: weight of the thigh-separation term [1/m^2] (0: off).
+        shoulder_keep_rad: distance [rad] from either limit of each ``arm_<s>_1_joint`` under
+            which the shoulder term penalises it.
+        shoulder_weight: weight of the shoulder term [1/rad^2] (0: off).
         max_iterations: IPOPT iteration limit (40: accepted solves take 19 iterations at the
             median, 32 at p90; beyond 40 the rare late convergers cost more than they give).
         time_budget_s: IPOPT wall-time limit per solve [s].
@@ -81,6 +93,8 @@ class IKSettings:
     yaw_range_rad: tuple[float, float] = (-np.pi, np.pi)
     thigh_gap_m: float = 0.010
     thigh_weight: float = 1.0e4
+    shoulder_keep_rad: float = 0.12
+    shoulder_weight: float = 1.0e3
     max_iterations: int = 40
     time_budget_s: float = 0.5
     constraint_tolerance: float = 1e-10
@@ -203,6 +217,8 @@ class PostureIK:
         cost = ca.sumsqr(x[6:] - q_ref)
         if s.thigh_weight > 0:
             cost = cost + s.thigh_weight * _thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
+        if s.shoulder_weight > 0:
+            cost = cost + s.shoulder_weight * self._shoulder_penalty(x[6:])
         nlp = {"x": x, "p": ca.vertcat(target, q_ref), "f": cost,
                "g": ca.vertcat(g_eq, g_in, g_tau)}
         self.solver = compiled_nlpsol(
@@ -220,6 +236,18 @@ class PostureIK:
         soles = self.kin.frame_placements(
             full_configuration(self.kin.nq, self.free, qs, self.fixed_q), list(FEET.values()))
         self._soles = ca.Function("soles", [qs], [v for f in FEET.values() for v in soles[f]])
+
+    def _shoulder_penalty(self, q_free):
+        """Squared depths by which each ``arm_<s>_1_joint`` comes closer than
+        ``shoulder_keep_rad`` to a limit (see `SHOULDER_JOINTS`)."""
+        keep, names, out = self.settings.shoulder_keep_rad, self.free_joint_names, 0
+        for joint in SHOULDER_JOINTS:
+            i = names.index(joint)
+            margin = self.settings.joint_margin_rad
+            lo, hi = self.lower[i] - margin, self.upper[i] + margin  # the URDF limits
+            out = (out + ca.fmax(0, lo + keep - q_free[i]) ** 2
+                   + ca.fmax(0, q_free[i] - hi + keep) ** 2)
+        return out
 
     def _contact_in_plane(self, R_wb, p_wb, R_bt, p_bt):
         """(R, p) of the contact frame in the table-plane frame."""
