@@ -104,7 +104,8 @@ def test_an_out_of_reach_target_yields_no_candidates_and_the_reason():
     assert far["xy_m"][0] > near["xy_m"][0]
     assert far["status"] == "unreachable" and far["in_pool"] == 0
     assert far["attempts"] == cfg.probe_attempts and far["accepted"] == 0
-    ik_reasons = ("ik_infeasible", "ik_iteration_limit", "ik_time_budget", "ik_failed")
+    ik_reasons = ("ik_infeasible", "ik_iteration_limit", "ik_hand_reversed", "ik_time_budget",
+                  "ik_failed")
     assert sum(far["rejected"][r] for r in ik_reasons) == cfg.probe_attempts
     assert near["status"] == "complete" and np.all(pool.target == 0)
     assert stats["unreachable_targets"] == [{"chain": "right", "index": 1}]

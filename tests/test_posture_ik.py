@@ -196,3 +196,25 @@ def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_to
                 q[j] = q1 + inward * off
                 values.append(float(penalty(q)))
             assert values[0] == 0.0 and 0 < values[1] < values[2] < values[3]
+
+
+def test_a_solve_left_upside_down_after_its_first_phase_is_stopped_and_others_go_on(ik_left):
+    """Stopped solves have, by Pinocchio's FK, the contact z axis more than 120 deg off the
+    plane normal after ``check_iteration`` iterations, and are no candidate (residual); solves
+    that went on used more iterations than the first phase and include converged ones."""
+    from planecal.candidates.posture_ik import REVERSED_STATUS
+
+    s, P = ik_left.settings, BENCH.table.plane_in_world()
+    rng = np.random.default_rng(21)
+    stopped, continued = [], []
+    for k in range(40):
+        sol = ik_left.solve(TARGETS[k % 3], ik_left.random_draw(rng))
+        (stopped if sol.status == REVERSED_STATUS else continued).append(sol)
+    assert stopped and continued
+    chain = get_chain("left")
+    for sol in stopped:
+        T, _ = _placements(sol, [chain.tool_frame])
+        C = np.linalg.inv(P) @ T[chain.tool_frame] @ BENCH.contact_in_tool("left")
+        assert C[2, 2] < s.reversed_normal_cos
+        assert sol.iterations == s.check_iteration and sol.residual > 1e-3
+    assert any(c.iterations > s.check_iteration and c.residual < 1e-9 for c in continued)

@@ -16,7 +16,7 @@ from models import CHAIN_NAMES, Bench
 from models.exceptions import PlanecalError
 from models.statics import arm_torque_ratio
 from planecal.candidates.collision import CollisionScene
-from planecal.candidates.posture_ik import IKSettings, PostureIK
+from planecal.candidates.posture_ik import REVERSED_STATUS, IKSettings, PostureIK
 
 ACCEPTED = "accepted"
 IK_REASONS = {
@@ -24,10 +24,12 @@ IK_REASONS = {
     "Maximum_Iterations_Exceeded": "ik_iteration_limit",
     "Maximum_WallTime_Exceeded": "ik_time_budget",
     "Maximum_CpuTime_Exceeded": "ik_time_budget",
+    REVERSED_STATUS: "ik_hand_reversed",
 }
 """IPOPT statuses with a reason of their own; any other failure to converge is ``ik_failed``."""
-REJECTIONS = ("ik_infeasible", "ik_iteration_limit", "ik_time_budget", "ik_failed",
-              "joint_limits", "com_margin", "torque_limit", "self_collision", "table_collision")
+REJECTIONS = ("ik_infeasible", "ik_iteration_limit", "ik_hand_reversed", "ik_time_budget",
+              "ik_failed", "joint_limits", "com_margin", "torque_limit", "self_collision",
+              "table_collision")
 """Rejection reasons, in the order the checks run (an attempt counts under its first failure)."""
 OUTCOMES = (ACCEPTED, *REJECTIONS)
 RESIDUAL_TOLERANCE = 1e-9
