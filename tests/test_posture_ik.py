@@ -132,12 +132,12 @@ def test_thigh_separation_term_is_zero_at_half_sitting_and_grows_as_a_thigh_cros
     import casadi as ca
 
     from models import half_sitting, load_pinocchio_model
-    from planecal.candidates.posture_ik import _thigh_penalty
+    from planecal.candidates.soft_terms import thigh_penalty
     from planecal.candidates.wholebody import WholeBodyKinematics
 
     kin = WholeBodyKinematics(load_pinocchio_model())
     q = ca.SX.sym("q", kin.nq)
-    f = ca.Function("pen", [q], [_thigh_penalty(kin, q, kin.joint_placements(q), 0.004)])
+    f = ca.Function("pen", [q], [thigh_penalty(kin, q, kin.joint_placements(q), 0.004)])
     hs = half_sitting()
     q0 = np.array([hs.get(n, 0.0) for n in kin.joint_names])
     assert float(f(q0)) == 0.0
@@ -158,7 +158,7 @@ def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_to
     import pinocchio as pin
 
     from planecal.candidates.collision import CollisionScene
-    from planecal.candidates.posture_ik import SHOULDER_JOINTS
+    from planecal.candidates.soft_terms import SHOULDER_JOINTS
 
     s = ik_left.settings
     scene = CollisionScene(BENCH)

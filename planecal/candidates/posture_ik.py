@@ -20,19 +20,10 @@ Constraints:
 
 Cost: squared distance of the joints to a uniform random in-limit draw, which is also the initial
 guess of the joints (the paper's posture sampling); the base starts between the two poses that
-the drawn legs give it from each standing foot. Plus a soft thigh-separation term: TALOS's thighs
-stand 12 mm apart at half-sitting, and thigh-thigh contact closer than the clearance was the
-first rejection reason (59 % of the self-collisions, measured); a squared hinge on a few hull
-points of each thigh crossing the pelvis's sagittal plane (zero while they stay ``thigh_gap_m``
-on their own side) raised the acceptance from ~36 % to ~52 % at the same IPOPT iterations;
-a 10 mm gap at a weight of 1e4 (was 4 mm, 1e3) took it from 45 % to 55 % on a 720-attempt paper
-run (IPOPT iterations per accepted candidate 60 -> 51, measured; 16 mm or 3e4 did worse).
-As constraints the same points slowed IPOPT more than they saved (measured). A soft shoulder
-term likewise keeps each ``arm_<s>_1_joint`` off the last 0.12 rad before its limits, where the
-upper arm passes within the clearance of the chest (`SHOULDER_JOINTS`): acceptance 55 -> 58 %,
-IPOPT iterations per accepted candidate 51 -> 49 (720 attempts, measured). The target and the
-draw are solver parameters, so the solver is built once and reused; IPOPT's iteration and
-wall-time limits bound every solve.
+the drawn legs give it from each standing foot. Plus soft self-collision terms
+(`planecal.candidates.soft_terms`): thighs kept apart, shoulders kept off their limits. The
+target and the draw are solver parameters, so the solver is built once and reused; IPOPT's
+iteration and wall-time limits bound every solve (two phases, see `PostureIK.solve`).
 """
 
 from __future__ import annotations
@@ -48,8 +39,9 @@ from calib.lie import ca_so3_exp
 from models import Bench, get_chain, load_pinocchio_model
 from models.exceptions import PlanecalError
 from models.statics import arm_joint_names
-from planecal.candidates.collision import convex_geometry
+from planecal.candidates.ik_settings import IKSettings
 from planecal.candidates.jit import compiled_nlpsol
+from planecal.candidates.soft_terms import shoulder_penalty, thigh_penalty
 from planecal.candidates.support import support_polygon
 from planecal.candidates.wholebody import WholeBodyKinematics, full_configuration
 from planecal.paths import cache_root
@@ -59,83 +51,6 @@ FIXED_JOINT_PREFIXES = ("gripper_", "head_")
 FEET = {"left": "left_sole_link", "right": "right_sole_link"}
 REVERSED_STATUS = "Contact_Normal_Reversed"
 """Status of a solve stopped after its first phase with the hand upside down."""
-SHOULDER_JOINTS = ("arm_left_1_joint", "arm_right_1_joint")
-"""The upper arm's hull (``arm_<s>_2_link``) passes ~3 mm in front of the chest's
-(``torso_2_link``) with ``arm_<s>_1_joint`` at either limit less the 0.05 rad margin, and 5 mm
-or more only from ~0.12 rad off it, whatever ``arm_<s>_2_joint`` (the pair's distance depends on
-these two joints alone; measured with coal): the first self-collision pair (21 %) once the thighs
-were kept apart."""
-
-
-@dataclass(frozen=True)
-class IKSettings:
-    """Everything of the IK that changes its result.
-
-    Attributes:
-        joint_margin_rad: distance [rad] kept from every joint limit.
-        com_margin_m: distance [m] kept between the CoM projection and the polygon boundary.
-        yaw_range_rad: allowed yaw [rad] of the contact frame about the plane normal, from the
-            plane x axis; a range of 2 pi or more leaves it free.
-        thigh_gap_m: distance [m] from the pelvis's sagittal plane under which a thigh hull point
-            is penalised.
-        thigh_weight: weight of the thigh-separation term [1/m^2] (0: off).
-        shoulder_keep_rad: distance [rad] from either limit of each ``arm_<s>_1_joint`` under
-            which the shoulder term penalises it.
-        shoulder_weight: weight of the shoulder term [1/rad^2] (0: off).
-        max_iterations: IPOPT iteration limit (40: accepted solves take 19 iterations at the
-            median, 32 at p90; beyond 40 the rare late convergers cost more than they give).
-        time_budget_s: IPOPT wall-time limit per solve [s].
-        constraint_tolerance: IPOPT constraint-violation tolerance [m, rad].
-        max_torque_ratio: bound on the touching arm's gravity torques over their effort limits
-            (a bit under the 0.85 that the candidate check applies after the IK; inf: no bound).
-        check_iteration: a solve runs in two phases (see `PostureIK.solve`): this many IPOPT
-            iterations, then the rest of ``max_iterations`` (0 or ``max_iterations`` or more:
-            one phase).
-        reversed_normal_cos: a solve unfinished after the first phase whose contact z axis has
-            a cosine to the plane normal below this is stopped (``Contact_Normal_Reversed``).
-    """
-
-    joint_margin_rad: float = 0.05
-    com_margin_m: float = 0.03
-    yaw_range_rad: tuple[float, float] = (-np.pi, np.pi)
-    thigh_gap_m: float = 0.010
-    thigh_weight: float = 1.0e4
-    shoulder_keep_rad: float = 0.12
-    shoulder_weight: float = 1.0e3
-    max_iterations: int = 40
-    time_budget_s: float = 0.5
-    constraint_tolerance: float = 1e-10
-    max_torque_ratio: float = 0.83
-    check_iteration: int = 10
-    reversed_normal_cos: float = -0.5
-
-    @property
-    def yaw_is_free(self) -> bool:
-        return self.yaw_range_rad[1] - self.yaw_range_rad[0] >= 2 * np.pi - 1e-12
-
-    @property
-    def two_phase(self) -> bool:
-        return 0 < self.check_iteration < self.max_iterations
-
-    def ipopt_options(self, max_iterations: int | None = None,
-                      time_budget_s: float | None = None) -> dict:
-        """IPOPT options: feasibility counts (tight), optimality is a regulariser (loose).
-
-        No residual check or iterative refinement of the KKT solves (``fast_step_computation``,
-        ``min_refinement_steps`` 0): on this 34-variable problem MUMPS solves them to machine
-        precision, and IPOPT's internals (not the NLP functions) are ~90 % of a solve; same
-        outcomes on 359 of 360 attempts, 10-15 % less CPU (measured, interleaved runs). The
-        other options tried did not pay: ``mu_oracle`` probing/loqo, monotone mu, ``mu_init``,
-        ``bound_push``, limited-memory Hessian, no NLP or linear-system scaling, MUMPS scaling
-        and pivot order, ``max_soc`` 0, ``max_resto_iter``; ma27 is not in the wheel (HSL).
-        """
-        tol = self.constraint_tolerance
-        return {"ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
-                "ipopt.fast_step_computation": "yes", "ipopt.min_refinement_steps": 0,
-                "ipopt.max_iter": max_iterations or self.max_iterations,
-                "ipopt.max_wall_time": time_budget_s or self.time_budget_s,
-                "ipopt.tol": 1e-4, "ipopt.constr_viol_tol": tol, "ipopt.acceptable_tol": 1e-2,
-                "ipopt.acceptable_iter": 2, "ipopt.acceptable_constr_viol_tol": tol}
 
 
 @dataclass(frozen=True)
@@ -231,7 +146,7 @@ class PostureIK:
         self._contact_rows = slice(self._n_eq + g_com.shape[0], self._n_eq + n_in)
         cost = ca.sumsqr(x[6:] - q_ref)
         if s.thigh_weight > 0:
-            cost = cost + s.thigh_weight * _thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
+            cost = cost + s.thigh_weight * thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
         if s.shoulder_weight > 0:
             cost = cost + s.shoulder_weight * self._shoulder_penalty(x[6:])
         nlp = {"x": x, "p": ca.vertcat(target, q_ref), "f": cost,
@@ -264,16 +179,9 @@ class PostureIK:
                 s.ipopt_options(s.max_iterations - s.check_iteration, half)]
 
     def _shoulder_penalty(self, q_free):
-        """Squared depths by which each ``arm_<s>_1_joint`` comes closer than
-        ``shoulder_keep_rad`` to a limit (see `SHOULDER_JOINTS`)."""
-        keep, names, out = self.settings.shoulder_keep_rad, self.free_joint_names, 0
-        for joint in SHOULDER_JOINTS:
-            i = names.index(joint)
-            margin = self.settings.joint_margin_rad
-            lo, hi = self.lower[i] - margin, self.upper[i] + margin  # the URDF limits
-            out = (out + ca.fmax(0, lo + keep - q_free[i]) ** 2
-                   + ca.fmax(0, q_free[i] - hi + keep) ** 2)
-        return out
+        m = self.settings.joint_margin_rad
+        return shoulder_penalty(q_free, self.free_joint_names, self.lower - m, self.upper + m,
+                                self.settings.shoulder_keep_rad)
 
     def _contact_in_plane(self, R_wb, p_wb, R_bt, p_bt):
         """(R, p) of the contact frame in the table-plane frame."""
@@ -337,19 +245,3 @@ class PostureIK:
 def _rotation_error(E):
     """Vee of the skew part of E (sin(angle) * axis): zero and full rank at E = I."""
     return 0.5 * ca.vertcat(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1])
-
-
-def _thigh_penalty(kin: WholeBodyKinematics, q, joints, gap_m: float):
-    """Sum of squared depths by which thigh hull points come closer than ``gap_m`` to the
-    pelvis's sagittal plane (y = 0 in base_link) or cross it. The points: each thigh hull's
-    support points towards the plane and 0.6 rad-ish off it in x and z (5 per thigh)."""
-    out = 0
-    for side, sgn in (("left", 1.0), ("right", -1.0)):
-        link = f"leg_{side}_3_link"
-        P = convex_geometry(link)
-        R, p = kin.frame_placements(q, [link], joints)[link]
-        dirs = [(0, -sgn, 0), (0.6, -sgn, 0), (-0.6, -sgn, 0), (0, -sgn, 0.6), (0, -sgn, -0.6)]
-        for i in sorted({int(np.argmax(P @ np.array(d))) for d in dirs}):
-            depth = gap_m - sgn * (p + R @ ca.DM(P[i]))[1]
-            out = out + ca.fmax(0, depth) ** 2
-    return out
