@@ -111,9 +111,14 @@ def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_l
 
 
 def test_compiled_solver_gives_the_same_iterates_as_the_sx_virtual_machine(ik_left, monkeypatch):
-    """The cached C build of the NLP and CasADi's own evaluation agree to the last bit."""
+    """The cached C build of the NLP and CasADi's own evaluation agree to the last bit (and the
+    build is in use: it once failed to load and fell back to the SX VM unnoticed)."""
+    from planecal.candidates.jit import _compiler, is_compiled
+
+    assert is_compiled(ik_left.solver) == (_compiler() is not None)
     monkeypatch.setenv("PLANECAL_JIT", "0")
     vm = PostureIK("left", BENCH)
+    assert not is_compiled(vm.solver)
     rng = np.random.default_rng(11)
     for target in TARGETS[:2]:
         q_ref = ik_left.random_draw(rng)
@@ -127,12 +132,12 @@ def test_thigh_separation_term_is_zero_at_half_sitting_and_grows_as_a_thigh_cros
     import casadi as ca
 
     from models import half_sitting, load_pinocchio_model
-    from planecal.candidates.posture_ik import _thigh_penalty
+    from planecal.candidates.soft_terms import thigh_penalty
     from planecal.candidates.wholebody import WholeBodyKinematics
 
     kin = WholeBodyKinematics(load_pinocchio_model())
     q = ca.SX.sym("q", kin.nq)
-    f = ca.Function("pen", [q], [_thigh_penalty(kin, q, kin.joint_placements(q), 0.004)])
+    f = ca.Function("pen", [q], [thigh_penalty(kin, q, kin.joint_placements(q), 0.004)])
     hs = half_sitting()
     q0 = np.array([hs.get(n, 0.0) for n in kin.joint_names])
     assert float(f(q0)) == 0.0
@@ -142,3 +147,74 @@ def test_thigh_separation_term_is_zero_at_half_sitting_and_grows_as_a_thigh_cros
         q1[kin.joint_index("leg_left_2_joint")] = roll
         values.append(float(f(q1)))
     assert 0 < values[0] < values[1] < values[2]
+
+
+def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_towards_a_limit(
+        ik_left):
+    """Matched with coal: with arm_<s>_1_joint ``shoulder_keep_rad`` or more off its limits the
+    upper arm clears the chest by the 5 mm clearance whatever arm_<s>_2_joint, and at the
+    margin-shrunk limit it does not; the term is 0 in between and grows towards each limit."""
+    import casadi as ca
+    import pinocchio as pin
+
+    from planecal.candidates.collision import CollisionScene
+    from planecal.candidates.soft_terms import SHOULDER_JOINTS
+
+    s = ik_left.settings
+    scene = CollisionScene(BENCH)
+    m, names = scene.model, [g.name for g in scene.geom.geometryObjects]
+    gd = pin.GeometryData(scene.geom)
+    x = ca.SX.sym("q", len(ik_left.free))
+    penalty = ca.Function("pen", [x], [ik_left._shoulder_penalty(x)])
+    q_mid = 0.5 * (ik_left.lower + ik_left.upper)
+    assert float(penalty(q_mid)) == 0.0
+    for joint in SHOULDER_JOINTS:
+        side = joint.split("_")[1]
+        k = next(i for i, cp in enumerate(scene.geom.collisionPairs)
+                 if {names[cp.first], names[cp.second]} == {f"arm_{side}_2_link_0",
+                                                            "torso_2_link_0"})
+        i1 = m.joints[m.getJointId(joint)].idx_q
+        i2 = m.joints[m.getJointId(f"arm_{side}_2_joint")].idx_q
+        lo, hi = m.lowerPositionLimit[i1], m.upperPositionLimit[i1]
+
+        def clearance_m(q1, i1=i1, i2=i2, k=k):
+            q = pin.neutral(m)
+            q[i1], out = q1, []
+            for q2 in np.linspace(m.lowerPositionLimit[i2], m.upperPositionLimit[i2], 40):
+                q[i2] = q2
+                pin.updateGeometryPlacements(m, scene.data, scene.geom, gd, q)
+                out.append(pin.computeDistance(scene.geom, gd, k).min_distance)
+            return min(out)
+
+        for q1, inward in ((lo, 1.0), (hi, -1.0)):
+            assert clearance_m(q1 + inward * s.shoulder_keep_rad) >= 0.005
+            assert clearance_m(q1 + inward * s.joint_margin_rad) < 0.005
+            j = ik_left.free_joint_names.index(joint)
+            values = []
+            for off in (s.shoulder_keep_rad, 0.1, 0.08, s.joint_margin_rad):
+                q = q_mid.copy()
+                q[j] = q1 + inward * off
+                values.append(float(penalty(q)))
+            assert values[0] == 0.0 and 0 < values[1] < values[2] < values[3]
+
+
+def test_a_solve_left_upside_down_after_its_first_phase_is_stopped_and_others_go_on(ik_left):
+    """Stopped solves have, by Pinocchio's FK, the contact z axis more than 120 deg off the
+    plane normal after ``check_iteration`` iterations, and are no candidate (residual); solves
+    that went on used more iterations than the first phase and include converged ones."""
+    from planecal.candidates.posture_ik import REVERSED_STATUS
+
+    s, P = ik_left.settings, BENCH.table.plane_in_world()
+    rng = np.random.default_rng(21)
+    stopped, continued = [], []
+    for k in range(40):
+        sol = ik_left.solve(TARGETS[k % 3], ik_left.random_draw(rng))
+        (stopped if sol.status == REVERSED_STATUS else continued).append(sol)
+    assert stopped and continued
+    chain = get_chain("left")
+    for sol in stopped:
+        T, _ = _placements(sol, [chain.tool_frame])
+        C = np.linalg.inv(P) @ T[chain.tool_frame] @ BENCH.contact_in_tool("left")
+        assert C[2, 2] < s.reversed_normal_cos
+        assert sol.iterations == s.check_iteration and sol.residual > 1e-3
+    assert any(c.iterations > s.check_iteration and c.residual < 1e-9 for c in continued)

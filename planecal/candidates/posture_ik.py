@@ -20,14 +20,10 @@ Constraints:
 
 Cost: squared distance of the joints to a uniform random in-limit draw, which is also the initial
 guess of the joints (the paper's posture sampling); the base starts between the two poses that
-the drawn legs give it from each standing foot. Plus a soft thigh-separation term: TALOS's thighs
-stand 12 mm apart at half-sitting, and thigh-thigh contact closer than the clearance was the
-first rejection reason (59 % of the self-collisions, measured); a squared hinge on a few hull
-points of each thigh crossing the pelvis's sagittal plane (zero while they stay ``thigh_gap_m``
-on their own side) raised the acceptance from ~36 % to ~52 % at the same IPOPT iterations.
-As constraints the same points slowed IPOPT more than they saved (measured). The target and the
-draw are solver parameters, so the solver is built once and reused; IPOPT's iteration and
-wall-time limits bound every solve.
+the drawn legs give it from each standing foot. Plus soft self-collision terms
+(`planecal.candidates.soft_terms`): thighs kept apart, shoulders kept off their limits. The
+target and the draw are solver parameters, so the solver is built once and reused; IPOPT's
+iteration and wall-time limits bound every solve (two phases, see `PostureIK.solve`).
 """
 
 from __future__ import annotations
@@ -43,8 +39,9 @@ from calib.lie import ca_so3_exp
 from models import Bench, get_chain, load_pinocchio_model
 from models.exceptions import PlanecalError
 from models.statics import arm_joint_names
-from planecal.candidates.collision import convex_geometry
+from planecal.candidates.ik_settings import IKSettings
 from planecal.candidates.jit import compiled_nlpsol
+from planecal.candidates.soft_terms import shoulder_penalty, thigh_penalty
 from planecal.candidates.support import support_polygon
 from planecal.candidates.wholebody import WholeBodyKinematics, full_configuration
 from planecal.paths import cache_root
@@ -52,49 +49,8 @@ from planecal.paths import cache_root
 FIXED_JOINT_PREFIXES = ("gripper_", "head_")
 """Joints held at 0: the grippers (the bench gripper is rigid) and the head (plays no part)."""
 FEET = {"left": "left_sole_link", "right": "right_sole_link"}
-
-
-@dataclass(frozen=True)
-class IKSettings:
-    """Everything of the IK that changes its result.
-
-    Attributes:
-        joint_margin_rad: distance [rad] kept from every joint limit.
-        com_margin_m: distance [m] kept between the CoM projection and the polygon boundary.
-        yaw_range_rad: allowed yaw [rad] of the contact frame about the plane normal, from the
-            plane x axis; a range of 2 pi or more leaves it free.
-        thigh_gap_m: distance [m] from the pelvis's sagittal plane under which a thigh hull point
-            is penalised.
-        thigh_weight: weight of the thigh-separation term [1/m^2] (0: off).
-        max_iterations: IPOPT iteration limit (40: accepted solves take 19 iterations at the
-            median, 32 at p90; beyond 40 the rare late convergers cost more than they give).
-        time_budget_s: IPOPT wall-time limit per solve [s].
-        constraint_tolerance: IPOPT constraint-violation tolerance [m, rad].
-        max_torque_ratio: bound on the touching arm's gravity torques over their effort limits
-            (a bit under the 0.85 that the candidate check applies after the IK; inf: no bound).
-    """
-
-    joint_margin_rad: float = 0.05
-    com_margin_m: float = 0.03
-    yaw_range_rad: tuple[float, float] = (-np.pi, np.pi)
-    thigh_gap_m: float = 0.004
-    thigh_weight: float = 1000.0
-    max_iterations: int = 40
-    time_budget_s: float = 0.5
-    constraint_tolerance: float = 1e-10
-    max_torque_ratio: float = 0.83
-
-    @property
-    def yaw_is_free(self) -> bool:
-        return self.yaw_range_rad[1] - self.yaw_range_rad[0] >= 2 * np.pi - 1e-12
-
-    def ipopt_options(self) -> dict:
-        """IPOPT options: feasibility counts (tight), optimality is a regulariser (loose)."""
-        tol = self.constraint_tolerance
-        return {"ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
-                "ipopt.max_iter": self.max_iterations, "ipopt.max_wall_time": self.time_budget_s,
-                "ipopt.tol": 1e-4, "ipopt.constr_viol_tol": tol, "ipopt.acceptable_tol": 1e-2,
-                "ipopt.acceptable_iter": 2, "ipopt.acceptable_constr_viol_tol": tol}
+REVERSED_STATUS = "Contact_Normal_Reversed"
+"""Status of a solve stopped after its first phase with the hand upside down."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +63,10 @@ class IKSolution:
     base_pose: np.ndarray
     """base_link in the world: xyz [m] + quaternion xyzw."""
     residual: float
-    """Largest equality-constraint violation [m or rad]."""
+    """Largest violation [m or rad] of the equality constraints and of the contact frame's
+    orientation rows (its z away from the table, its yaw range): an iteration-limited solve can
+    meet the equalities with the hand upside down (z into the table), a local minimum of the
+    infeasibility that nothing after the IK checked as such."""
     com_margin_m: float
     """CoM projection's distance inside the full support polygon [m]."""
     yaw_rad: float
@@ -184,15 +143,19 @@ class PostureIK:
                  / ca.DM(self.kin.effort_limits(arm)) if arm else ca.SX(0, 1))
         g_eq, g_in = ca.vertcat(*g_eq), ca.vertcat(*g_in)
         self._n_eq, n_in = g_eq.shape[0], g_in.shape[0]
+        self._contact_rows = slice(self._n_eq + g_com.shape[0], self._n_eq + n_in)
         cost = ca.sumsqr(x[6:] - q_ref)
         if s.thigh_weight > 0:
-            cost = cost + s.thigh_weight * _thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
+            cost = cost + s.thigh_weight * thigh_penalty(self.kin, q, joints, s.thigh_gap_m)
+        if s.shoulder_weight > 0:
+            cost = cost + s.shoulder_weight * self._shoulder_penalty(x[6:])
         nlp = {"x": x, "p": ca.vertcat(target, q_ref), "f": cost,
                "g": ca.vertcat(g_eq, g_in, g_tau)}
-        self.solver = compiled_nlpsol(
+        self._normal_row = self._n_eq + g_com.shape[0]
+        self.solver, self._finish = (None if options is None else compiled_nlpsol(
             f"contact_ik_{ch.side}", nlp,
-            {"print_time": False, "error_on_fail": False, **s.ipopt_options()},
-            cache_root() / "jit")
+            {"print_time": False, "error_on_fail": False, **options}, cache_root() / "jit")
+            for options in self._phase_options())
         self._outputs = ca.Function("outputs", [x], [com_xy, ca.atan2(R_pc[1, 0], R_pc[0, 0]),
                                                      ca.mmax(ca.fabs(g_tau)) if arm else np.nan])
         r = np.full(len(arm), s.max_torque_ratio)
@@ -204,6 +167,21 @@ class PostureIK:
         soles = self.kin.frame_placements(
             full_configuration(self.kin.nq, self.free, qs, self.fixed_q), list(FEET.values()))
         self._soles = ca.Function("soles", [qs], [v for f in FEET.values() for v in soles[f]])
+
+    def _phase_options(self) -> list[dict]:
+        """IPOPT options of the two phases (each half the time budget; one phase: one dict and
+        None's)."""
+        s = self.settings
+        if not s.two_phase:
+            return [s.ipopt_options(), None]
+        half = 0.5 * s.time_budget_s
+        return [s.ipopt_options(s.check_iteration, half),
+                s.ipopt_options(s.max_iterations - s.check_iteration, half)]
+
+    def _shoulder_penalty(self, q_free):
+        m = self.settings.joint_margin_rad
+        return shoulder_penalty(q_free, self.free_joint_names, self.lower - m, self.upper + m,
+                                self.settings.shoulder_keep_rad)
 
     def _contact_in_plane(self, R_wb, p_wb, R_bt, p_bt):
         """(R, p) of the contact frame in the table-plane frame."""
@@ -226,12 +204,31 @@ class PostureIK:
         return 0.5 * (poses[0] + poses[1])
 
     def solve(self, target_xy: np.ndarray, q_ref: np.ndarray) -> IKSolution:
-        """Posture touching the table at ``target_xy`` [m] (plane frame), near draw ``q_ref``."""
+        """Posture touching the table at ``target_xy`` [m] (plane frame), near draw ``q_ref``.
+
+        Two phases: ``check_iteration`` IPOPT iterations from the draw; an unfinished solve
+        whose hand is still upside down (contact z into the table) is stopped there, as
+        it hardly ever recovers (a local minimum of the infeasibility: 1 of the 2 causes of
+        the iteration limit, measured); any other restarts IPOPT from where it stands (fresh
+        barrier) for the remaining iterations. Measured on 720 paper attempts against one
+        40-iteration phase: the same acceptance (58 %), 15 % fewer IPOPT iterations per
+        accepted candidate (41 vs 49).
+        """
         t0 = time.perf_counter()
         x0 = np.r_[self.initial_base(q_ref), q_ref]
-        sol = self.solver(x0=x0, p=np.r_[target_xy, q_ref], **self._bounds)
-        solve_s = time.perf_counter() - t0
+        p = np.r_[target_xy, q_ref]
+        sol = self.solver(x0=x0, p=p, **self._bounds)
         stats = self.solver.stats()
+        status, iterations = str(stats["return_status"]), int(stats["iter_count"])
+        if self._finish is not None and status == "Maximum_Iterations_Exceeded":
+            if -float(sol["g"][self._normal_row]) < self.settings.reversed_normal_cos:
+                status = REVERSED_STATUS
+            else:
+                sol = self._finish(x0=sol["x"], p=p, **self._bounds)
+                stats = self._finish.stats()
+                status = str(stats["return_status"])
+                iterations += int(stats["iter_count"])
+        solve_s = time.perf_counter() - t0
         x = np.asarray(sol["x"]).ravel()
         g = np.asarray(sol["g"]).ravel()
         com_xy, yaw, torque = (np.asarray(v).ravel() for v in self._outputs(x))
@@ -239,28 +236,12 @@ class PostureIK:
         q[self.free] = x[6:]
         quat = pin.Quaternion(pin.exp3(x[3:6])).coeffs()  # xyzw
         return IKSolution(
-            status=str(stats["return_status"]), q=q, base_pose=np.r_[x[0:3], quat],
-            residual=float(np.abs(g[:self._n_eq]).max()),
+            status=status, q=q, base_pose=np.r_[x[0:3], quat],
+            residual=float(max(np.abs(g[:self._n_eq]).max(), g[self._contact_rows].max())),
             com_margin_m=float(self.polygon.margin_m(com_xy)), yaw_rad=float(yaw[0]),
-            iterations=int(stats["iter_count"]), solve_s=solve_s, torque_ratio=float(torque[0]))
+            iterations=iterations, solve_s=solve_s, torque_ratio=float(torque[0]))
 
 
 def _rotation_error(E):
     """Vee of the skew part of E (sin(angle) * axis): zero and full rank at E = I."""
     return 0.5 * ca.vertcat(E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1])
-
-
-def _thigh_penalty(kin: WholeBodyKinematics, q, joints, gap_m: float):
-    """Sum of squared depths by which thigh hull points come closer than ``gap_m`` to the
-    pelvis's sagittal plane (y = 0 in base_link) or cross it. The points: each thigh hull's
-    support points towards the plane and 0.6 rad-ish off it in x and z (5 per thigh)."""
-    out = 0
-    for side, sgn in (("left", 1.0), ("right", -1.0)):
-        link = f"leg_{side}_3_link"
-        P = convex_geometry(link)
-        R, p = kin.frame_placements(q, [link], joints)[link]
-        dirs = [(0, -sgn, 0), (0.6, -sgn, 0), (-0.6, -sgn, 0), (0, -sgn, 0.6), (0, -sgn, -0.6)]
-        for i in sorted({int(np.argmax(P @ np.array(d))) for d in dirs}):
-            depth = gap_m - sgn * (p + R @ ca.DM(P[i]))[1]
-            out = out + ca.fmax(0, depth) ** 2
-    return out
