@@ -59,6 +59,7 @@ class Episode:
         g = robot.planning.bench.gripper
         self._triangle = g.fingertip_centers_in_contact()[:, :2]  # CCW
         self._rho = g.fingertip_circle_m
+        self._zmp_data = robot.planning.model.createData()
         self._body_v = np.array([robot.planning.idx_v(j) for j in robot.planning.joint_names
                                  if j.startswith(("leg_", "torso_2"))])
 

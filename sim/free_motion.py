@@ -13,6 +13,7 @@ import numpy as np
 import pinocchio as pin
 
 from sim.episode import Episode
+from sim.zmp import cop_limited_duration, min_jerk, planned_path
 
 LIFT_WEIGHTS = np.array([1.0, 1.0, 1.0, 0.05, 0.05, 0.05])
 """Lifting keeps the orientation only loosely (the wrist may reach a limit on the way up)."""
@@ -25,12 +26,6 @@ JOINT_PATH_CLEARANCE = 1.0
 JOINT_PATH_TORQUE_RATIO = 0.9
 """Largest torso or arm gravity torque (fraction of the effort limit) on a joint-space
 transfer."""
-
-
-def min_jerk(s: float) -> float:
-    """Min-jerk time scaling of ``s`` in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
-    return s**3 * (10 - 15 * s + 6 * s**2)
 
 
 class FreeMotionEpisode(Episode):
@@ -50,19 +45,18 @@ class FreeMotionEpisode(Episode):
     def move_duration(self, q_target: np.ndarray, span_m: float = 0.0,
                       span_rad: float = 0.0) -> float:
         """Duration [s] of a min-jerk free motion to ``q_target``: bounded joint speeds (the
-        legs and the torso pitch, which carry the CoM, slower), bounded hand speeds, and a
-        CoM shift slow enough that its acceleration keeps the centre of pressure within
-        ``max_cop_shift_m`` (a min-jerk shift d peaks at 5.77 d / T^2)."""
+        legs and the torso pitch, which carry the CoM, slower), bounded hand speeds, and slow
+        enough that the planned motion's centre of pressure (inertia and angular momentum
+        included, `sim.zmp`) stays within ``max_cop_shift_m`` of the static one."""
         rb, o = self.robot, self.o
         model = rb.planning.model
         dq = np.abs(pin.difference(model, rb.q_ref, q_target))
-        com = [pin.centerOfMass(model, rb.planning.data, q).copy() for q in (rb.q_ref, q_target)]
-        shift = np.linalg.norm((com[1] - com[0])[:2])
-        t_com = np.sqrt(5.77 * shift * com[0][2] / (9.81 * o.max_cop_shift_m))
-        return max(o.min_free_duration_s, 1.875 * dq[6:].max() / o.free_speed_rad_s,
-                   1.875 * dq[self._body_v].max() / o.body_speed_rad_s, t_com,
-                   1.875 * span_m / o.hand_speed_m_s,
-                   1.875 * span_rad / o.hand_speed_rad_s)
+        t_kin = max(o.min_free_duration_s, 1.875 * dq[6:].max() / o.free_speed_rad_s,
+                    1.875 * dq[self._body_v].max() / o.body_speed_rad_s,
+                    1.875 * span_m / o.hand_speed_m_s, 1.875 * span_rad / o.hand_speed_rad_s)
+        path = planned_path(model, lambda q: self.ik.project(q, iterations=3), rb.q_ref,
+                            q_target)
+        return cop_limited_duration(model, self._zmp_data, path, o.max_cop_shift_m, t_kin)
 
     def cartesian_move(self, q_target: np.ndarray) -> None:
         """Free motion of the hand along a straight line (min-jerk) to its pose at

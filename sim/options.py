@@ -142,10 +142,10 @@ class ContactOptions:
             go to (above the worst true table height the injected errors give, ~70 mm).
         approach_height_m: height [m] above the goal where the guarded descent slows down.
         free_speed_rad_s: peak joint speed [rad/s] of free motions (min-jerk profile) ...
-        body_speed_rad_s: ... and of the legs and torso pitch, which carry the CoM (a fast body
-            motion throws the centre of pressure out of the feet) ...
-        max_cop_shift_m: ... and slow enough that the CoM's acceleration moves the centre of
-            pressure by less than this [m].
+        body_speed_rad_s: ... and of the legs and torso pitch, which carry the CoM ...
+        max_cop_shift_m: ... and slow enough that the planned motion's inertia (CoM
+            acceleration and angular momentum, `sim.zmp`) moves the centre of pressure by less
+            than this [m]. (A single 0.3 rad/s body cap did that too, but slowed every motion.)
         hand_speed_m_s, hand_speed_rad_s: peak hand speeds of free motions (min-jerk).
         lift_speed_m_s: speed [m/s] of the straight lift to the transfer height and of the
             guarded descent above the approach height.
@@ -199,7 +199,7 @@ class ContactOptions:
     transfer_height_m: float = 0.12
     approach_height_m: float = 0.07
     free_speed_rad_s: float = 1.5
-    body_speed_rad_s: float = 0.3
+    body_speed_rad_s: float = 1.0
     max_cop_shift_m: float = 0.015
     hand_speed_m_s: float = 0.6
     hand_speed_rad_s: float = 1.5

@@ -69,6 +69,9 @@ class WholeBodyIK:
             if j.startswith("leg_") and j.endswith(("_1_joint", "_2_joint")):
                 self._lower[iv] = max(self._lower[iv], -o.hip_twist_rad)
                 self._upper[iv] = min(self._upper[iv], o.hip_twist_rad)
+            if j.startswith("arm_") and j.endswith("_1_joint"):
+                self._lower[iv] = max(self._lower[iv], -o.shoulder_yaw_rad)
+                self._upper[iv] = min(self._upper[iv], o.shoulder_yaw_rad)
         self._damping[:6] += o.leg_damping
         self._com_box = np.asarray(o.com_box_m, dtype=float)
         self._q_of_v = np.r_[np.full(6, -1), [robot.idx_q(j) for j in robot.joint_names]]

@@ -1,0 +1,86 @@
+"""How fast a free motion may go: the centre of pressure its planned trajectory needs.
+
+A min-jerk joint motion of duration T along a fixed path needs, at each instant, the feet's
+wrench ``W_g(q) + W_in(q, q', q'') / T^2`` (gravity, then inertia: velocities scale as 1/T,
+accelerations and Coriolis terms as 1/T^2). Its centre of pressure on the floor (the ZMP, angular
+momentum included) therefore leaves the static one by a shift that falls as 1/T^2: the shortest
+duration keeping that shift under a bound replaces a blunt cap on the body's joint speeds,
+which slowed down every motion whether it moved the CoM or not.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+N_SAMPLES = 20
+"""Intervals of the path at which the wrench is evaluated (min-jerk peaks at 21 % and 79 %)."""
+
+
+def min_jerk(s: float) -> float:
+    """Min-jerk time scaling of ``s`` in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return s**3 * (10 - 15 * s + 6 * s**2)
+
+
+def _floor_cop(wrench_world: pin.Force) -> np.ndarray:
+    """(x, y) [m] on the floor z = 0 of a world wrench (moment about the world origin)."""
+    f, n = wrench_world.linear, wrench_world.angular
+    return np.array([-n[1] / f[2], n[0] / f[2]])
+
+
+def feet_wrenches(model: pin.Model, data: pin.Data, path: list[np.ndarray]
+                  ) -> tuple[list[pin.Force], list[pin.Force]]:
+    """Gravity and unit-duration inertial world wrenches that the feet apply along ``path``.
+
+    Args:
+        model, data: the floating-base planning model and a data of it.
+        path: configurations at equal steps of the normalised time of a unit-duration motion
+            (the min-jerk timing already applied); the ends are at rest.
+    """
+    h = 1.0 / (len(path) - 1)
+    zero = np.zeros(model.nv)
+    gravity, inertia = [], []
+    for k in range(1, len(path) - 1):
+        q = path[k]
+        back, ahead = pin.difference(model, path[k - 1], q), pin.difference(model, q, path[k + 1])
+        v, a = (back + ahead) / (2 * h), (ahead - back) / h**2
+        tau_g = pin.rnea(model, data, q, zero, zero)[:6].copy()
+        tau = pin.rnea(model, data, q, v, a)[:6]
+        base = pin.XYZQUATToSE3(q[:7])  # rnea leaves data.oMi alone
+        gravity.append(base.act(pin.Force(tau_g)))
+        inertia.append(base.act(pin.Force(tau - tau_g)))
+    return gravity, inertia
+
+
+def cop_limited_duration(model: pin.Model, data: pin.Data, path: list[np.ndarray],
+                         max_cop_shift_m: float, t_min_s: float) -> float:
+    """Shortest duration [s] >= ``t_min_s`` for which the centre of pressure of the planned
+    motion stays within ``max_cop_shift_m`` of the static one all along ``path`` (bisection:
+    the shift falls monotonically with the duration)."""
+    gravity, inertia = feet_wrenches(model, data, path)
+
+    def worst_shift(T: float) -> float:
+        worst = 0.0
+        for g, i in zip(gravity, inertia):
+            p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
+            worst = max(worst, float(np.linalg.norm(p - _floor_cop(g))))
+        return worst
+
+    lo, hi = t_min_s, max(t_min_s, 1e-3)
+    if worst_shift(lo) <= max_cop_shift_m:
+        return lo
+    while worst_shift(hi) > max_cop_shift_m and hi < 60.0:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if worst_shift(mid) <= max_cop_shift_m else (mid, hi)
+    return hi
+
+
+def planned_path(model: pin.Model, project, q_start: np.ndarray, q_target: np.ndarray,
+                 n: int = N_SAMPLES) -> list[np.ndarray]:
+    """The min-jerk joint path from ``q_start`` to ``q_target`` at ``n`` + 1 equal time steps,
+    each configuration projected on the held soles by ``project`` (q -> q)."""
+    return [q_start] + [project(pin.interpolate(model, q_start, q_target, min_jerk(k / n)))
+                        for k in range(1, n + 1)]

@@ -1,0 +1,44 @@
+"""The centre of pressure a planned free motion needs, and the duration that bounds its shift."""
+
+import numpy as np
+import pinocchio as pin
+
+from sim.planning_model import PlanningModel
+from sim.whole_body_ik import WholeBodyIK
+from sim.zmp import _floor_cop, cop_limited_duration, feet_wrenches, planned_path
+
+
+def _setup():
+    robot = PlanningModel()
+    ik = WholeBodyIK(robot)
+    q0 = ik.project(robot.configuration({}))
+    q1 = robot.configuration({"torso_2_joint": 0.5, "arm_left_1_joint": -0.8,
+                              "arm_left_4_joint": -1.5})
+    path = planned_path(robot.model, lambda q: ik.project(q, iterations=3), q0, q1)
+    return robot, path
+
+
+def test_the_static_centre_of_pressure_is_the_com_ground_projection():
+    robot, path = _setup()
+    data = robot.model.createData()
+    gravity, _ = feet_wrenches(robot.model, data, path)
+    for k, g in enumerate(gravity, start=1):
+        com = pin.centerOfMass(robot.model, robot.model.createData(), path[k])
+        assert np.allclose(_floor_cop(g), com[:2], atol=1e-9)
+
+
+def test_the_duration_is_the_shortest_that_keeps_the_shift_within_the_bound():
+    robot, path = _setup()
+    data = robot.model.createData()
+    gravity, inertia = feet_wrenches(robot.model, data, path)
+
+    def shift(T):
+        return max(np.linalg.norm(_floor_cop(pin.Force(g.vector + i.vector / T**2))
+                                  - _floor_cop(g)) for g, i in zip(gravity, inertia))
+
+    T = cop_limited_duration(robot.model, data, path, 0.01, 0.1)
+    assert T > 0.1  # the torso pitch moves the CoM: the bound is active
+    assert shift(T) <= 0.01 < shift(0.99 * T)
+    assert cop_limited_duration(robot.model, data, path, 0.01, 2 * T) == 2 * T
+    # half the allowed shift needs sqrt(2) the duration (the inertial wrench falls as 1/T^2)
+    assert abs(cop_limited_duration(robot.model, data, path, 0.005, 0.1) / T - np.sqrt(2)) < 0.02
