@@ -35,7 +35,8 @@ class IKOptions:
             thighs collide with each other and with the pelvis.
         shoulder_yaw_rad: largest |arm 1| [rad] towards the body: with the default injected
             errors the shoulder's hull (arm 2) meets the torso's from 1.49 rad (limit 1.57);
-            lifts that ran the joint to its margin collided there.
+            lifts that ran the joint to its margin collided there. A tighter bound (1.3)
+            makes reaches lean the torso, and the idle wrist then touches the table.
         max_step_rad: largest joint displacement [rad] of one step.
         max_task_step_m: largest contact-frame displacement [m] asked of one Gauss-Newton step.
         max_task_step_rad: largest contact-frame rotation [rad] asked of one step.
@@ -60,7 +61,7 @@ class IKOptions:
     min_knee_rad: float = 0.2
     min_elbow_rad: float = 0.25
     hip_twist_rad: float = 0.15
-    shoulder_yaw_rad: float = 1.3
+    shoulder_yaw_rad: float = 1.45
     max_step_rad: float = 0.15
     max_task_step_m: float = 0.05
     max_task_step_rad: float = 0.2
