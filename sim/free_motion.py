@@ -47,7 +47,8 @@ class FreeMotionEpisode(Episode):
         """Duration [s] of a min-jerk free motion to ``q_target``: bounded joint speeds (the
         legs and the torso pitch, which carry the CoM, slower), bounded hand speeds, and slow
         enough that the planned motion's centre of pressure (inertia and angular momentum
-        included, `sim.zmp`) stays within ``max_cop_shift_m`` of the static one."""
+        included, `sim.zmp`) stays within ``max_cop_shift_m`` of the static one and inside
+        the feet."""
         rb, o = self.robot, self.o
         model = rb.planning.model
         dq = np.abs(pin.difference(model, rb.q_ref, q_target))
@@ -56,7 +57,8 @@ class FreeMotionEpisode(Episode):
                     1.875 * span_m / o.hand_speed_m_s, 1.875 * span_rad / o.hand_speed_rad_s)
         path = planned_path(model, lambda q: self.ik.project(q, iterations=3), rb.q_ref,
                             q_target)
-        return cop_limited_duration(model, self._zmp_data, path, o.max_cop_shift_m, t_kin)
+        return cop_limited_duration(model, self._zmp_data, path, o.max_cop_shift_m, t_kin,
+                                    rb.support_polygon())
 
     def cartesian_move(self, q_target: np.ndarray) -> None:
         """Free motion of the hand along a straight line (min-jerk) to its pose at

@@ -11,6 +11,7 @@ from collections.abc import Mapping
 from typing import NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from calib.lie import rot_z, transform
 from models import get_chain
@@ -53,12 +54,33 @@ def plan_goal(robot: SimRobot, side: str, target: TableTarget,
               q_init: np.ndarray | None = None) -> IKSolution:
     """Whole-body posture (planning model) putting the contact frame on ``target``."""
     q_init = robot.standing_configuration() if q_init is None else q_init
-    for dyaw in YAW_RETRIES_RAD:
-        tried = target._replace(yaw_rad=target.yaw_rad + dyaw)
-        sol = robot.ik.solve(side, target_pose(robot, tried), q_init)
-        if sol.converged and robot.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
-            break
+    for warm in (False, True):
+        for dyaw in YAW_RETRIES_RAD:
+            pose = target_pose(robot, target._replace(yaw_rad=target.yaw_rad + dyaw))
+            start = _nominal_soles_solution(robot, side, pose, q_init) if warm else q_init
+            if start is None:
+                continue
+            sol = robot.ik.solve(side, pose, start)
+            if sol.converged and robot.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
+                return sol
     return sol
+
+
+def _nominal_soles_solution(robot: SimRobot, side: str, pose: np.ndarray,
+                            q_init: np.ndarray) -> np.ndarray | None:
+    """The goal solved with the soles at the bench's standing placements: a warm start for
+    the soles the controller really holds (`SimRobot.track_closure`), from which the solve
+    from ``q_init`` can diverge (hundreds of mm off after 100 iterations, seen on 1 target in
+    40) where this converges."""
+    held = [T for _, T in robot.ik.feet]
+    try:
+        for s in ("left", "right"):
+            robot.ik.set_foot_target(s, pin.SE3(robot.planning.bench.foot_in_world(s)))
+        sol = robot.ik.solve(side, pose, q_init)
+    finally:
+        for s, T in zip(("left", "right"), held):
+            robot.ik.set_foot_target(s, T)
+    return sol.q if sol.converged else None
 
 
 def goal_configuration(robot: SimRobot, goal: Goal) -> np.ndarray:

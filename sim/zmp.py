@@ -13,6 +13,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from sim.geometry import polygon_margin_m
+
+EDGE_MARGIN_M = 0.02
+"""Distance [m] the planned centre of pressure keeps inside the support polygon."""
+MAX_DURATION_S = 8.0
+"""Longest free motion [s] the bound may ask for (the contact's timeout is 20 s)."""
 N_SAMPLES = 20
 """Intervals of the path at which the wrench is evaluated (min-jerk peaks at 21 % and 79 %)."""
 
@@ -54,28 +60,36 @@ def feet_wrenches(model: pin.Model, data: pin.Data, path: list[np.ndarray]
 
 
 def cop_limited_duration(model: pin.Model, data: pin.Data, path: list[np.ndarray],
-                         max_cop_shift_m: float, t_min_s: float) -> float:
+                         max_cop_shift_m: float, t_min_s: float,
+                         support: np.ndarray | None = None,
+                         edge_margin_m: float = EDGE_MARGIN_M) -> float:
     """Shortest duration [s] >= ``t_min_s`` for which the centre of pressure of the planned
-    motion stays within ``max_cop_shift_m`` of the static one all along ``path`` (bisection:
-    the shift falls monotonically with the duration)."""
+    motion stays within ``max_cop_shift_m`` of the static one all along ``path`` and, given
+    the ``support`` polygon (CCW, world), at least ``edge_margin_m`` inside it (half the static
+    margin where that is smaller): a far reach whose static CoP is near an edge has less
+    room for the shift. Bisection: the shift falls monotonically with the duration."""
     gravity, inertia = feet_wrenches(model, data, path)
+    static = [_floor_cop(g) for g in gravity]
+    need = [0.0 if support is None else min(edge_margin_m, 0.5 * polygon_margin_m(support, p))
+            for p in static]
 
-    def worst_shift(T: float) -> float:
-        worst = 0.0
-        for g, i in zip(gravity, inertia):
+    def fits(T: float) -> bool:
+        for g, i, p0, m in zip(gravity, inertia, static, need):
             p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
-            worst = max(worst, float(np.linalg.norm(p - _floor_cop(g))))
-        return worst
+            if np.linalg.norm(p - p0) > max_cop_shift_m or \
+                    (support is not None and polygon_margin_m(support, p) < m):
+                return False
+        return True
 
     lo, hi = t_min_s, max(t_min_s, 1e-3)
-    if worst_shift(lo) <= max_cop_shift_m:
+    if fits(lo):
         return lo
-    while worst_shift(hi) > max_cop_shift_m and hi < 60.0:
+    while not fits(hi) and hi < MAX_DURATION_S:
         lo, hi = hi, 2.0 * hi
     for _ in range(20):
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if worst_shift(mid) <= max_cop_shift_m else (mid, hi)
-    return hi
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    return min(hi, MAX_DURATION_S)
 
 
 def planned_path(model: pin.Model, project, q_start: np.ndarray, q_target: np.ndarray,

@@ -42,3 +42,33 @@ def test_the_duration_is_the_shortest_that_keeps_the_shift_within_the_bound():
     assert cop_limited_duration(robot.model, data, path, 0.01, 2 * T) == 2 * T
     # half the allowed shift needs sqrt(2) the duration (the inertial wrench falls as 1/T^2)
     assert abs(cop_limited_duration(robot.model, data, path, 0.005, 0.1) / T - np.sqrt(2)) < 0.02
+
+
+def test_a_support_polygon_only_lengthens_the_motion_and_keeps_the_cop_inside_it():
+    from sim.geometry import polygon_margin_m
+
+    robot, path = _setup()
+    data = robot.model.createData()
+    gravity, inertia = feet_wrenches(robot.model, data, path)
+    free = cop_limited_duration(robot.model, data, path, 0.05, 0.1)
+    # a narrow strip around the static CoPs: the margin, not the shift, sets the duration
+    static = np.array([_floor_cop(g) for g in gravity])
+    lo, hi = static.min(axis=0) - 0.03, static.max(axis=0) + 0.03
+    support = np.array([lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])  # CCW
+    T = cop_limited_duration(robot.model, data, path, 0.05, 0.1, support, edge_margin_m=0.025)
+    assert T > free
+    for g, i in zip(gravity, inertia):
+        p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
+        assert polygon_margin_m(support, p) >= min(0.025, 0.5 * polygon_margin_m(
+            support, _floor_cop(g))) - 1e-9
+
+
+def test_the_ik_keeps_the_shoulder_away_from_the_torso():
+    """Lifts that ran arm 1 to its margin (1.56 rad) put the shoulder's hull into the torso's."""
+    robot = PlanningModel()
+    ik = WholeBodyIK(robot)
+    for side, sign in (("left", -1.0), ("right", 1.0)):
+        q = robot.configuration({f"arm_{side}_1_joint": sign * 1.5})
+        assert f"arm_{side}_1_joint" in ik.out_of_bounds(q)
+        q = robot.configuration({f"arm_{side}_1_joint": sign * 1.4})
+        assert f"arm_{side}_1_joint" not in ik.out_of_bounds(q)
