@@ -15,8 +15,13 @@ import pinocchio as pin
 
 from sim.geometry import polygon_margin_m
 
-EDGE_MARGIN_M = 0.02
-"""Distance [m] the planned centre of pressure keeps inside the support polygon."""
+EDGE_MARGIN_M = 0.03
+"""Distance [m] the planned centre of pressure keeps inside the support polygon ..."""
+NEAR_EDGE_SHIFT_M = 0.003
+"""... or, where the static one is nearer the edge than that, the most it may move outwards
+[m]: far reaches of the candidate pool stand centimetres from the front edge of the feet, and
+the true CoM and the servos' lag are millimetres off the plan (allowing half the static margin
+there lost 7 more pool postures in 120 than the old 0.3 rad/s body cap)."""
 MAX_DURATION_S = 8.0
 """Longest free motion [s] the bound may ask for (the contact's timeout is 20 s)."""
 N_SAMPLES = 20
@@ -65,13 +70,14 @@ def cop_limited_duration(model: pin.Model, data: pin.Data, path: list[np.ndarray
                          edge_margin_m: float = EDGE_MARGIN_M) -> float:
     """Shortest duration [s] >= ``t_min_s`` for which the centre of pressure of the planned
     motion stays within ``max_cop_shift_m`` of the static one all along ``path`` and, given
-    the ``support`` polygon (CCW, world), at least ``edge_margin_m`` inside it (half the static
-    margin where that is smaller): a far reach whose static CoP is near an edge has less
-    room for the shift. Bisection: the shift falls monotonically with the duration."""
+    the ``support`` polygon (CCW, world), at least ``edge_margin_m`` inside it (at most
+    `NEAR_EDGE_SHIFT_M` nearer the edge than the static one where that is nearer): a far
+    reach whose static CoP is near an edge has less room for the shift. Bisection: the
+    shift falls monotonically with the duration."""
     gravity, inertia = feet_wrenches(model, data, path)
     static = [_floor_cop(g) for g in gravity]
-    need = [0.0 if support is None else min(edge_margin_m, 0.5 * polygon_margin_m(support, p))
-            for p in static]
+    need = [0.0 if support is None else
+            min(edge_margin_m, polygon_margin_m(support, p) - NEAR_EDGE_SHIFT_M) for p in static]
 
     def fits(T: float) -> bool:
         for g, i, p0, m in zip(gravity, inertia, static, need):

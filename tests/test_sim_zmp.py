@@ -5,7 +5,13 @@ import pinocchio as pin
 
 from sim.planning_model import PlanningModel
 from sim.whole_body_ik import WholeBodyIK
-from sim.zmp import _floor_cop, cop_limited_duration, feet_wrenches, planned_path
+from sim.zmp import (
+    NEAR_EDGE_SHIFT_M,
+    _floor_cop,
+    cop_limited_duration,
+    feet_wrenches,
+    planned_path,
+)
 
 
 def _setup():
@@ -59,8 +65,8 @@ def test_a_support_polygon_only_lengthens_the_motion_and_keeps_the_cop_inside_it
     assert T > free
     for g, i in zip(gravity, inertia):
         p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
-        assert polygon_margin_m(support, p) >= min(0.025, 0.5 * polygon_margin_m(
-            support, _floor_cop(g))) - 1e-9
+        assert polygon_margin_m(support, p) >= min(0.025, polygon_margin_m(
+            support, _floor_cop(g)) - NEAR_EDGE_SHIFT_M) - 1e-9
 
 
 def test_the_ik_keeps_the_shoulder_away_from_the_torso():
