@@ -62,42 +62,44 @@ def contact_z_roll_pitch(scene: Scene, side: str) -> np.ndarray:
 
 def normal_distance_m(scene: Scene, side: str) -> float:
     """True height [m] of the contact frame's origin above the true table plane."""
-    s = scene.model.site(get_chain(side).contact_frame).id
+    s = scene.contact_sites[get_chain(side).side]
     P = scene.T_world_plane
     return float(P[:3, 2] @ (scene.data.site_xpos[s] - P[:3, 3]))
 
 
 def table_contacts(scene: Scene, side: str) -> TableContacts:
     """Which fingertips of ``side`` touch the table, how deep, and with what force; other
-    robot parts on the table, and robot parts touching each other."""
+    robot parts on the table, and robot parts touching each other.
+
+    Called after every physics step: the geom tests use the scene's precomputed index arrays
+    and only the table's contacts go through ``mj_contactForce``."""
     m, d = scene.model, scene.data
-    tips = scene.fingertips[side]
     touching, edge = np.zeros(3, dtype=bool), np.zeros(3, dtype=bool)
     depth, force = np.zeros(3), np.zeros(3)
     other, bodies, pair = 0.0, set(), None
     if d.ncon == 0:
         return TableContacts(touching, depth, force, other, (), None, edge)
-    geom, dist = d.contact.geom, d.contact.dist
-    normal = scene.T_world_plane[:3, 2]
+    con = d.contact
+    geom, dist = con.geom, con.dist
+    table, tip_of = scene.table_geom, scene.tip_of_geom[side]
     f6 = np.zeros(6)
-    for k in np.flatnonzero((geom == scene.table_geom).any(axis=1)):
-        g = geom[k, 1] if geom[k, 0] == scene.table_geom else geom[k, 0]
+    for k in np.flatnonzero((geom[:, 0] == table) | (geom[:, 1] == table)).tolist():
+        g = int(geom[k, 1] if geom[k, 0] == table else geom[k, 0])
         mujoco.mj_contactForce(m, d, k, f6)
-        hit = np.flatnonzero(tips == g)
-        if hit.size:
-            i = hit[0]
+        i = tip_of[g]
+        if i >= 0:
             touching[i] = touching[i] or dist[k] < 0 or f6[0] > 0
             depth[i] = max(depth[i], -dist[k])
             force[i] += f6[0]
-            edge[i] |= abs(d.contact.frame[k, :3] @ normal) < EDGE_COSINE
-        elif m.geom_bodyid[g] in scene.robot_bodies:
+            edge[i] |= abs(con.frame[k, :3] @ scene.T_world_plane[:3, 2]) < EDGE_COSINE
+        elif scene.robot_geoms[g]:
             other += f6[0]
             bodies.add(m.body(m.geom_bodyid[g]).name)
-    for k in np.flatnonzero((geom != scene.table_geom).all(axis=1)):
-        b1, b2 = m.geom_bodyid[geom[k, 0]], m.geom_bodyid[geom[k, 1]]
-        if b1 in scene.robot_bodies and b2 in scene.robot_bodies:
-            pair = (m.body(b1).name, m.body(b2).name)
-            break
+    robot = scene.robot_geoms[geom]  # the table is no robot geom: these pairs are robot-robot
+    both = np.flatnonzero(robot[:, 0] & robot[:, 1])
+    if both.size:
+        k = both[0]
+        pair = (m.body(m.geom_bodyid[geom[k, 0]]).name, m.body(m.geom_bodyid[geom[k, 1]]).name)
     return TableContacts(touching, depth, force, other, tuple(sorted(bodies)), pair, edge)
 
 

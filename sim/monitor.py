@@ -80,7 +80,7 @@ class Monitor:
         self._force_sum, self._samples = 0.0, 0
 
     def _warning_count(self) -> int:
-        return int(sum(w.number for w in self.scene.data.warning))
+        return int(self.scene.data.warning.number.sum())
 
     def check_warnings(self) -> None:
         """Any MuJoCo warning since the episode began counts as instability."""
@@ -105,8 +105,9 @@ class Monitor:
     def check(self) -> None:
         """Raise `Abort` on the first violated bound (after a control period)."""
         d, o = self.scene.data, self.o
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) \
-                or np.abs(d.qvel[6:]).max() > MAX_JOINT_SPEED_RAD_S:
+        qvel = d.qvel
+        if not (np.isfinite(d.qpos).all() and np.isfinite(qvel).all()) \
+                or np.abs(qvel[6:]).max() > MAX_JOINT_SPEED_RAD_S:
             raise Abort("unstable", f"non-finite or fast state at t={d.time:.3f} s")
         self._ticks += 1
         if self._ticks % WARNING_CHECK_TICKS == 0:

@@ -158,12 +158,24 @@ class Scene:
         self.hand_bodies = {s: _subtree(m, m.body(get_chain(s).flange_frame).id)
                             for s in CHAIN_NAMES}
         self.robot_bodies = frozenset(_subtree(m, m.body("base_link").id).tolist())
+        self.robot_geoms = np.isin(m.geom_bodyid, list(self.robot_bodies))
+        """(ngeom,) bool: the geom belongs to the robot."""
+        self.tip_of_geom = {s: np.full(m.ngeom, -1) for s in CHAIN_NAMES}
+        """Per hand, (ngeom,) index of the fingertip a geom is, -1 for other geoms."""
+        for s in CHAIN_NAMES:
+            self.tip_of_geom[s][self.fingertips[s]] = np.arange(3)
+        self.contact_sites = {s: m.site(get_chain(s).contact_frame).id for s in CHAIN_NAMES}
+        self._sensor_slices: dict[str, slice] = {}  # name lookups cost more than the read
         if self.rng is None:
             self.rng = np.random.default_rng(self.options.encoders.seed)
 
     def sensor(self, name: str) -> np.ndarray:
-        s = self.model.sensor(name)
-        return self.data.sensordata[s.adr[0]: s.adr[0] + s.dim[0]]
+        """View of one sensor's current reading (``data.sensordata``)."""
+        sl = self._sensor_slices.get(name)
+        if sl is None:
+            s = self.model.sensor(name)
+            sl = self._sensor_slices[name] = slice(s.adr[0], s.adr[0] + s.dim[0])
+        return self.data.sensordata[sl]
 
     def set_table_collision(self, on: bool) -> None:
         """Switch the table's collisions (off: pure position checks through the table)."""
