@@ -18,6 +18,7 @@ from sim.ik_types import Task
 from sim.monitor import Abort, Monitor
 from sim.options import ContactOptions
 from sim.robot import CLOSURE_RATE, SimRobot
+from sim.vec import norm
 from sim.wrench import WrenchEstimator
 
 TWIST_WEIGHTS = np.ones(6)
@@ -112,7 +113,7 @@ class Episode:
                          max_foot_step=FOOT_STEP, hard=hard)
         e_scaled = self.ik.last_scale * e  # a speed-bounded step still goes the right way
         miss = weights * (task.J @ v - e_scaled)
-        if np.linalg.norm(miss) > 0.5 * np.linalg.norm(weights * e_scaled) + 1e-6:
+        if norm(miss) > 0.5 * norm(weights * e_scaled) + 1e-6:
             self._limit_ticks += 1
             if self._limit_ticks > self.o.n_aligned_samples:
                 at = self.ik.out_of_bounds(pin.integrate(rb.planning.model, rb.q_ref, v))

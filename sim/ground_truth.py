@@ -14,6 +14,7 @@ import numpy as np
 from calib.lie import inverse, transform, z_roll_pitch
 from models import CHAIN_NAMES, get_chain
 from sim.scene import Scene
+from sim.vec import norm
 
 EDGE_COSINE = 0.9999
 """A fingertip contact whose normal is further than 0.8 deg from the table's is on an edge."""
@@ -105,19 +106,23 @@ def table_contacts(scene: Scene, side: str) -> TableContacts:
 
 class WeldGauge:
     """Largest sole displacement [m] and rotation [rad] from the standing placements (the
-    targets are read once, so that the check is cheap enough for every control tick)."""
+    targets are read once, as contiguous position and flat rotation arrays, so that the check
+    is cheap enough for every control tick)."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.bodies = [scene.model.body(get_chain(s).foot_frame).id for s in CHAIN_NAMES]
         self.targets = [scene.bench.foot_in_world(s) for s in CHAIN_NAMES]
+        self._p = [T[:3, 3].copy() for T in self.targets]
+        self._R_flat = [T[:3, :3].ravel() for T in self.targets]  # xmat's row-major order
 
     def __call__(self) -> tuple[float, float]:
         d = self.scene.data
+        xpos, xmat = d.xpos, d.xmat
         lin, ang = 0.0, 0.0
-        for b, T in zip(self.bodies, self.targets):
-            lin = max(lin, float(np.linalg.norm(d.xpos[b] - T[:3, 3])))
-            c = (float(np.sum(T[:3, :3] * d.xmat[b].reshape(3, 3))) - 1.0) / 2.0
+        for b, p, R in zip(self.bodies, self._p, self._R_flat):
+            lin = max(lin, norm(xpos[b] - p))
+            c = (float((R * xmat[b]).sum()) - 1.0) / 2.0  # trace(R_target^T R)
             ang = max(ang, float(np.arccos(min(1.0, max(-1.0, c)))))
         return lin, ang
 

@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
+
+from sim.vec import norm
 
 
 def clamped(e: np.ndarray, max_m: float, max_rad: float) -> np.ndarray:
     """Scale the linear and angular parts of a twist down to the given norms."""
     e = e.copy()
     for part, cap in ((slice(0, 3), max_m), (slice(3, 6), max_rad)):
-        n = np.linalg.norm(e[part])
+        n = norm(e[part])
         if n > cap:
             e[part] *= cap / n
     return e
@@ -27,12 +31,13 @@ def bounded_kkt(H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
     n, m = H.shape[0], A.shape[0]
     K = np.empty((n + m, n + m))
     K[:n, :n], K[:n, n:], K[n:, :n] = H, A.T, A
-    K[n:, n:] = -1e-10 * np.eye(m)
+    K[n:, n:] = _regularisation(m)
     rhs = np.concatenate((g, b))
     v = np.linalg.solve(K, rhs)[:n]
     fixed = np.zeros(n, dtype=bool)
+    lo_tol, hi_tol = lo - 1e-12, hi + 1e-12
     for _ in range(8):
-        bad = ~fixed & ((v < lo - 1e-12) | (v > hi + 1e-12))
+        bad = ~fixed & ((v < lo_tol) | (v > hi_tol))
         if not bad.any():
             break
         idx = np.flatnonzero(bad)
@@ -45,3 +50,11 @@ def bounded_kkt(H: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray,
         fixed |= bad
         v = np.linalg.solve(K, rhs)[:n]
     return v
+
+
+@functools.cache
+def _regularisation(m: int) -> np.ndarray:
+    """The (m, m) block ``-1e-10 I`` of the equality rows (built once per size; read-only)."""
+    r = -1e-10 * np.eye(m)
+    r.setflags(write=False)
+    return r

@@ -126,8 +126,8 @@ class Monitor:
             raise Abort("weld_violation", f"sole moved {1e3 * lin:.3f} mm / "
                                           f"{np.degrees(ang):.4f} deg")
         cop, fz = centre_of_pressure(self.scene, self._feet)
-        margin = float(np.min(self._normals @ cop - self._offsets)) \
-            if np.all(np.isfinite(cop)) else -np.inf
+        margin = float((self._normals @ cop - self._offsets).min()) \
+            if np.isfinite(cop).all() else -np.inf
         self.min_balance_m = min(self.min_balance_m, margin)
         if margin < o.min_balance_margin_m:
             raise Abort("balance_violation", f"centre of pressure {np.round(cop, 3)} m is "

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
@@ -9,3 +11,9 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of two 3-vectors (``np.cross`` costs ~15 us a call)."""
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
                      a[0] * b[1] - a[1] * b[0]])
+
+
+def norm(a: np.ndarray) -> float:
+    """Euclidean norm of a 1-D float vector: ``np.linalg.norm``'s own formula,
+    ``sqrt(a.dot(a))`` (the same bits), without its ~4 us of dispatch."""
+    return math.sqrt(a.dot(a))

@@ -130,7 +130,9 @@ class WholeBodyIK:
                 target is reached smoothly rather than in one jump of the legs.
         """
         m, d = self.robot.model, self.robot.data
-        A = np.vstack([pin.getFrameJacobian(m, d, fid, pin.LOCAL) for fid, _ in self.feet])
+        A = np.empty((12, self.robot.nv))
+        for k, (fid, _) in enumerate(self.feet):
+            A[6 * k:6 * k + 6] = pin.getFrameJacobian(m, d, fid, pin.LOCAL)
         errors = [contact_error(d.oMf[fid], T) for fid, T in self.feet]
         if max_step is not None:
             errors = [clamped(e, *max_step) for e in errors]
@@ -171,8 +173,9 @@ class WholeBodyIK:
 
     def com_error(self, com_xy: np.ndarray) -> np.ndarray:
         """(2,) displacement [m] that brings ``com_xy`` into the CoM box."""
-        box = self._com_box
-        return np.clip(com_xy, self.com_target_xy - box, self.com_target_xy + box) - com_xy
+        box = self._com_box  # np.minimum/maximum: np.clip's values, without its overhead
+        return np.minimum(np.maximum(com_xy, self.com_target_xy - box),
+                          self.com_target_xy + box) - com_xy
 
     # ---- solve ---------------------------------------------------------------------------
 
@@ -204,10 +207,13 @@ class WholeBodyIK:
         if hard is not None:
             A, b = np.vstack((A, hard.J)), np.concatenate((b, hard.e))
         qa, joint, lower, upper, damp, w2_posture = self._active_data(active)
-        err2 = sum(float(np.sum((t.w * t.e) ** 2)) for t in tasks)
+        err2 = sum(float(((t.w * t.e) ** 2).sum()) for t in tasks)
         damping = damp if leg_damping else np.full(len(active), o.damping)
-        H = np.diag(damping + o.lm_damping * err2)
-        g = np.zeros(len(active))
+        na = len(active)
+        H = np.zeros((na, na))
+        diagonal = H.reshape(-1)[::na + 1]  # a view: np.diag / diag_indices cost ~10 us each
+        diagonal[:] = damping + o.lm_damping * err2
+        g = np.zeros(na)
         for t in tasks:
             Ja = t.J[:, active]
             Jw = Ja * (t.w**2)[:, None]
@@ -215,7 +221,7 @@ class WholeBodyIK:
             g += Jw.T @ t.e
         if q_posture is not None:
             w2 = w2_posture if posture_weight is None else np.where(joint, posture_weight**2, 0.0)
-            H[np.diag_indices_from(H)] += w2
+            diagonal += w2
             g += w2 * pin.difference(r.model, q, q_posture)[active]
         lo, hi = lower.copy(), upper.copy()
         qj = q[qa[joint]]
