@@ -81,26 +81,25 @@ def table_contacts(scene: Scene, side: str) -> TableContacts:
     if d.ncon == 0:
         return TableContacts(touching, depth, force, other, (), None, edge)
     con = d.contact
-    geom, dist = con.geom, con.dist
-    table, tip_of = scene.table_geom, scene.tip_of_geom[side]
+    table, tip_of, robot = scene.table_geom, scene.tip_of_geom[side], scene.robot_geoms
     f6 = np.zeros(6)
-    for k in np.flatnonzero((geom[:, 0] == table) | (geom[:, 1] == table)).tolist():
-        g = int(geom[k, 1] if geom[k, 0] == table else geom[k, 0])
+    for k, (g0, g1) in enumerate(con.geom.tolist()):  # a few contacts: plain Python is fastest
+        if g0 != table and g1 != table:
+            if pair is None and g0 in robot and g1 in robot:
+                pair = (m.body(m.geom_bodyid[g0]).name, m.body(m.geom_bodyid[g1]).name)
+            continue
+        g = g1 if g0 == table else g0
         mujoco.mj_contactForce(m, d, k, f6)
-        i = tip_of[g]
-        if i >= 0:
-            touching[i] = touching[i] or dist[k] < 0 or f6[0] > 0
-            depth[i] = max(depth[i], -dist[k])
+        i = tip_of.get(g)
+        if i is not None:
+            dist = con.dist[k]
+            touching[i] = touching[i] or dist < 0 or f6[0] > 0
+            depth[i] = max(depth[i], -dist)
             force[i] += f6[0]
             edge[i] |= abs(con.frame[k, :3] @ scene.T_world_plane[:3, 2]) < EDGE_COSINE
-        elif scene.robot_geoms[g]:
+        elif g in robot:
             other += f6[0]
             bodies.add(m.body(m.geom_bodyid[g]).name)
-    robot = scene.robot_geoms[geom]  # the table is no robot geom: these pairs are robot-robot
-    both = np.flatnonzero(robot[:, 0] & robot[:, 1])
-    if both.size:
-        k = both[0]
-        pair = (m.body(m.geom_bodyid[geom[k, 0]]).name, m.body(m.geom_bodyid[geom[k, 1]]).name)
     return TableContacts(touching, depth, force, other, tuple(sorted(bodies)), pair, edge)
 
 

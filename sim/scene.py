@@ -158,12 +158,12 @@ class Scene:
         self.hand_bodies = {s: _subtree(m, m.body(get_chain(s).flange_frame).id)
                             for s in CHAIN_NAMES}
         self.robot_bodies = frozenset(_subtree(m, m.body("base_link").id).tolist())
-        self.robot_geoms = np.isin(m.geom_bodyid, list(self.robot_bodies))
-        """(ngeom,) bool: the geom belongs to the robot."""
-        self.tip_of_geom = {s: np.full(m.ngeom, -1) for s in CHAIN_NAMES}
-        """Per hand, (ngeom,) index of the fingertip a geom is, -1 for other geoms."""
-        for s in CHAIN_NAMES:
-            self.tip_of_geom[s][self.fingertips[s]] = np.arange(3)
+        self.robot_geoms = frozenset(np.flatnonzero(np.isin(m.geom_bodyid,
+                                                            list(self.robot_bodies))).tolist())
+        """Ids of the robot's geoms."""
+        self.tip_of_geom = {s: {int(g): i for i, g in enumerate(self.fingertips[s])}
+                            for s in CHAIN_NAMES}
+        """Per hand, fingertip geom id -> fingertip index."""
         self.contact_sites = {s: m.site(get_chain(s).contact_frame).id for s in CHAIN_NAMES}
         self._sensor_slices: dict[str, slice] = {}  # name lookups cost more than the read
         if self.rng is None:
