@@ -23,7 +23,7 @@ from sim.free_motion import POSTURE_RATE, FreeMotionEpisode
 from sim.geometry import polygon_margin_m
 from sim.ground_truth import contact_z_roll_pitch, table_contacts
 from sim.monitor import Abort
-from sim.vec import cross3
+from sim.vec import cross3, norm
 
 BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
@@ -35,7 +35,7 @@ CONTACT_POSTURE_WEIGHT = 0.1
 
 def _clip_to_disc(p: np.ndarray, radius: float) -> np.ndarray:
     """``p`` moved radially into the disc of ``radius`` (where a centre of pressure can be)."""
-    r = float(np.linalg.norm(p))
+    r = float(norm(p))
     return p * (radius / r) if r > radius else p
 
 
@@ -107,10 +107,11 @@ class ContactEpisode(FreeMotionEpisode):
         w = np.zeros(3)
         w[2] = np.clip(o.torsion_gain_rad_per_nms * self.wrench[5], -o.max_angular_speed_rad_s,
                        o.max_angular_speed_rad_s)
-        m = float(np.linalg.norm(m_xy))
+        m = float(norm(m_xy))
         if f_n > o.contact_force_n and m > 0.5 * o.moment_tolerance_nm:
             cop = np.array([-m_xy[1], m_xy[0]]) / f_n
-            if polygon_margin_m(self._triangle, cop) > o.inside_margin_m:  # three touch
+            if polygon_margin_m(self._triangle, cop, self._triangle_normals) \
+                    > o.inside_margin_m:  # three touch
                 self._update_boost(m_xy, m)
                 w[:2] = np.clip(self._boost * o.moment_gain_rad_per_nms * m_xy,
                                 -o.max_angular_speed_rad_s, o.max_angular_speed_rad_s)
@@ -126,10 +127,10 @@ class ContactEpisode(FreeMotionEpisode):
         d = m_xy / m
         last = self._last_moment
         if last is not None:
-            same_side = d @ (last / np.linalg.norm(last)) > 0.9
+            same_side = d @ (last / norm(last)) > 0.9
             if not same_side:
                 self._boost = 1.0
-            elif m > 0.99 * np.linalg.norm(last):
+            elif m > 0.99 * norm(last):
                 self._boost = min(self._boost * BOOST_PER_TICK, MAX_BOOST)
         self._last_moment = m_xy.copy()
 
@@ -144,7 +145,7 @@ class ContactEpisode(FreeMotionEpisode):
             self.tick(self.contact_step(self.alignment_twist()))
             self._align_t += self.dt
             t = self._align_t
-            ok = np.linalg.norm(self.wrench[3:5]) < o.moment_tolerance_nm \
+            ok = norm(self.wrench[3:5]) < o.moment_tolerance_nm \
                 and abs(self.wrench[2] - o.target_force_n) < o.force_tolerance_n
             count = count + 1 if ok else 0
             lost = lost + 1 if self.wrench_now[2] < 0.5 * o.contact_force_n else 0
@@ -173,7 +174,7 @@ class ContactEpisode(FreeMotionEpisode):
                 enc.append(self.encoders)
                 wr.append(self.wrench_now)
         w = np.mean(wr, axis=0)
-        if np.linalg.norm(w[3:5]) > o.moment_tolerance_nm or \
+        if norm(w[3:5]) > o.moment_tolerance_nm or \
                 abs(w[2] - o.target_force_n) > o.force_tolerance_n:
             return None
         mujoco.mj_forward(self.scene.model, self.scene.data)
@@ -197,8 +198,8 @@ class ContactEpisode(FreeMotionEpisode):
             self.tick(self.contact_step(np.array([0, 0, o.release_speed_m_s, 0, 0, 0])))
             lifted += o.release_speed_m_s * self.dt
             f = self.wrench_now[:3]
-            free = np.linalg.norm(f) < o.release_force_n or \
-                np.linalg.norm(f - last) < o.steady_force_n / o.n_aligned_samples
+            free = norm(f) < o.release_force_n or \
+                norm(f - last) < o.steady_force_n / o.n_aligned_samples
             last = f.copy()
             count = count + 1 if free and lifted >= o.release_height_m else 0
 

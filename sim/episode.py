@@ -13,6 +13,7 @@ import pinocchio as pin
 
 from models import get_chain
 from sim.contact_result import TimeSeries
+from sim.geometry import inward_normals
 from sim.ground_truth import normal_distance_m
 from sim.ik_types import Task
 from sim.monitor import Abort, Monitor
@@ -59,6 +60,7 @@ class Episode:
         self.normal = robot.planning.bench.table.plane_in_world()[:3, 2]
         g = robot.planning.bench.gripper
         self._triangle = g.fingertip_centers_in_contact()[:, :2]  # CCW
+        self._triangle_normals = inward_normals(self._triangle)
         self._rho = g.fingertip_circle_m
         self._zmp_data = robot.planning.model.createData()
         self._body_v = np.array([robot.planning.idx_v(j) for j in robot.planning.joint_names

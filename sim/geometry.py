@@ -120,8 +120,19 @@ def support_polygon(scene: Scene) -> np.ndarray:
     return P[ConvexHull(P).vertices]
 
 
-def polygon_margin_m(polygon: np.ndarray, point: np.ndarray) -> float:
-    """Signed distance [m] of a point inside a CCW convex polygon (negative: outside)."""
+def inward_normals(polygon: np.ndarray) -> np.ndarray:
+    """(k, 2) unit inward normals of the edges of a CCW convex polygon (edge i: i -> i+1)."""
     e = np.roll(polygon, -1, axis=0) - polygon
-    n = np.column_stack([-e[:, 1], e[:, 0]]) / np.linalg.norm(e, axis=1)[:, None]  # inward
+    return np.column_stack([-e[:, 1], e[:, 0]]) / np.linalg.norm(e, axis=1)[:, None]
+
+
+def polygon_margin_m(polygon: np.ndarray, point: np.ndarray,
+                     normals: np.ndarray | None = None) -> float:
+    """Signed distance [m] of a point inside a CCW convex polygon (negative: outside).
+
+    Args:
+        normals: ``inward_normals(polygon)``, if already at hand (a control loop testing
+            one polygon every tick).
+    """
+    n = inward_normals(polygon) if normals is None else normals
     return float(np.min(np.sum(n * (np.asarray(point) - polygon), axis=1)))

@@ -12,10 +12,12 @@ from sim.vec import norm
 def clamped(e: np.ndarray, max_m: float, max_rad: float) -> np.ndarray:
     """Scale the linear and angular parts of a twist down to the given norms."""
     e = e.copy()
-    for part, cap in ((slice(0, 3), max_m), (slice(3, 6), max_rad)):
-        n = norm(e[part])
-        if n > cap:
-            e[part] *= cap / n
+    n = norm(e[:3])
+    if n > max_m:
+        e[:3] *= max_m / n
+    n = norm(e[3:])
+    if n > max_rad:
+        e[3:] *= max_rad / n
     return e
 
 

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from models import CHAIN_NAMES
+from sim.geometry import inward_normals
 from sim.ground_truth import TableContacts, WeldGauge, sole_wrench, table_contacts
 from sim.options import ContactOptions
 from sim.scene import Scene
@@ -64,8 +65,7 @@ class Monitor:
     def __init__(self, scene: Scene, side: str, options: ContactOptions, support: np.ndarray):
         self.scene, self.side, self.o = scene, side, options
         self.support = support
-        e = np.roll(support, -1, axis=0) - support  # inward edge normals of the CCW polygon
-        self._normals = np.column_stack([-e[:, 1], e[:, 0]]) / np.linalg.norm(e, axis=1)[:, None]
+        self._normals = inward_normals(support)
         self._offsets = np.sum(self._normals * support, axis=1)
         self._feet = [scene.bench.foot_in_world(s_) for s_ in CHAIN_NAMES]
 

@@ -50,6 +50,8 @@ class SimRobot:
         self._closure_data = self.planning.model.createData()
         self._closure_q = self.planning.configuration({}, np.array([0, 0, 0, 0, 0, 0, 1.0]))
         self._enc_iq = np.array([self.planning.idx_q(n) for n in scene.joint_names])
+        self._T_left_standing = pin.SE3(scene.bench.foot_in_world("left"))  # read-only use
+        self._base_body = scene.model.body("base_link").id
 
     def support_polygon(self) -> np.ndarray:
         """(k, 2) support polygon of the standing feet in the world [m] (cached)."""
@@ -127,7 +129,7 @@ class SimRobot:
         q[self._enc_iq] = encoders
         d = self._closure_data  # its own data: the controller's stays at the reference
         pin.framesForwardKinematics(r.model, d, q)
-        T_left = pin.SE3(self.scene.bench.foot_in_world("left"))
+        T_left = self._T_left_standing
         if self.level_base:
             T_left = self._tilted_left_sole(T_left, d.oMf[self._soles[0]])
         T_lr = d.oMf[self._soles[0]].actInv(d.oMf[self._soles[1]])
@@ -148,7 +150,7 @@ class SimRobot:
         """3x3 orientation of base_link in the world from its IMU (noise-free)."""
         sc = self.scene
         R = np.zeros(9)
-        mujoco.mju_quat2Mat(R, sc.data.xquat[sc.model.body("base_link").id])
+        mujoco.mju_quat2Mat(R, sc.data.xquat[self._base_body])
         return R.reshape(3, 3)
 
     def place(self, q_ref: np.ndarray) -> None:

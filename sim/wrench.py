@@ -119,8 +119,9 @@ class WrenchEstimator:
         T_ft = self._pose(self._ft)
         w = -(raw - self.bias - self.holding_wrench(T_ft.rotation))
         T_fc = T_ft.actInv(self._pose(self._contact))
-        f_c = T_fc.rotation.T @ w[:3]
-        m_c = T_fc.rotation.T @ (w[3:] - cross3(T_fc.translation, w[:3]))
+        R_cf = T_fc.rotation.T  # each pin.SE3.rotation read is a copy
+        f_c = R_cf @ w[:3]
+        m_c = R_cf @ (w[3:] - cross3(T_fc.translation, w[:3]))
         return np.concatenate((f_c, m_c))
 
     def _pose(self, frame: int) -> pin.SE3:
