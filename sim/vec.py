@@ -14,6 +14,8 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def norm(a: np.ndarray) -> float:
-    """Euclidean norm of a 1-D float vector: ``np.linalg.norm``'s own formula,
-    ``sqrt(a.dot(a))`` (the same bits), without its ~4 us of dispatch."""
-    return math.sqrt(a.dot(a))
+    """Euclidean norm of a real vector with the bits of ``np.linalg.norm``: its own formula
+    (``sqrt(x.dot(x))`` on ``x = a.ravel(order="K")``, which copies a strided view, whose
+    dot product would round differently), without its ~4 us of dispatch."""
+    x = a.ravel(order="K")
+    return math.sqrt(x.dot(x))

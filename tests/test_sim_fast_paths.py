@@ -1,0 +1,44 @@
+"""The control loop's cheap helpers give the same answers as the general code they replace."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models import CHAIN_NAMES
+from sim.geometry import inward_normals, polygon_margin_m
+from sim.scene import fingertip_name
+from sim.vec import norm
+
+
+def test_vec_norm_has_the_bits_of_numpy_norm():
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        a = rng.normal(size=int(rng.integers(1, 8))) * 10.0 ** int(rng.integers(-9, 4))
+        assert norm(a) == np.linalg.norm(a)
+        assert norm(a[::2]) == np.linalg.norm(a[::2])  # strided views too
+
+
+def test_inward_normals_are_unit_and_give_the_inscribed_margin():
+    angles = np.linspace(0.0, 2 * np.pi, 7)[:-1] + 0.3  # CCW regular hexagon, circumradius 2
+    hexagon = np.column_stack([np.cos(angles), np.sin(angles)]) * 2.0 + [0.5, -1.0]
+    n = inward_normals(hexagon)
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+    centre = np.array([0.5, -1.0])
+    inscribed = 2.0 * np.cos(np.pi / 6)
+    assert np.allclose(np.sum((centre - hexagon) * n, axis=1), inscribed)  # towards the centre
+    assert polygon_margin_m(hexagon, centre, n) == pytest.approx(inscribed, abs=1e-12)
+    assert polygon_margin_m(hexagon, centre, n) == polygon_margin_m(hexagon, centre)
+    assert polygon_margin_m(hexagon, centre + [3.0, 0.0]) < 0.0
+
+
+def test_scene_geom_indices_name_the_fingertips_and_the_robot(scene):
+    m = scene.model
+    for side in CHAIN_NAMES:
+        tips = scene.tip_of_geom[side]
+        assert {m.geom(g).name: i for g, i in tips.items()} == {
+            fingertip_name(side, i): i for i in range(3)}
+    robot = {g for g in range(m.ngeom) if m.geom_bodyid[g] in scene.robot_bodies}
+    assert scene.robot_geoms == robot
+    assert scene.table_geom not in scene.robot_geoms
+    assert all(g in robot for s in CHAIN_NAMES for g in scene.tip_of_geom[s])
