@@ -13,11 +13,13 @@ import pinocchio as pin
 
 from models import get_chain
 from sim.contact_result import TimeSeries
+from sim.geometry import inward_normals
 from sim.ground_truth import normal_distance_m
 from sim.ik_types import Task
 from sim.monitor import Abort, Monitor
 from sim.options import ContactOptions
 from sim.robot import CLOSURE_RATE, SimRobot
+from sim.vec import norm
 from sim.wrench import WrenchEstimator
 
 TWIST_WEIGHTS = np.ones(6)
@@ -58,6 +60,7 @@ class Episode:
         self.normal = robot.planning.bench.table.plane_in_world()[:3, 2]
         g = robot.planning.bench.gripper
         self._triangle = g.fingertip_centers_in_contact()[:, :2]  # CCW
+        self._triangle_normals = inward_normals(self._triangle)
         self._rho = g.fingertip_circle_m
         self._zmp_data = robot.planning.model.createData()
         self._body_v = np.array([robot.planning.idx_v(j) for j in robot.planning.joint_names
@@ -112,7 +115,7 @@ class Episode:
                          max_foot_step=FOOT_STEP, hard=hard)
         e_scaled = self.ik.last_scale * e  # a speed-bounded step still goes the right way
         miss = weights * (task.J @ v - e_scaled)
-        if np.linalg.norm(miss) > 0.5 * np.linalg.norm(weights * e_scaled) + 1e-6:
+        if norm(miss) > 0.5 * norm(weights * e_scaled) + 1e-6:
             self._limit_ticks += 1
             if self._limit_ticks > self.o.n_aligned_samples:
                 at = self.ik.out_of_bounds(pin.integrate(rb.planning.model, rb.q_ref, v))

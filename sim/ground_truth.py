@@ -14,6 +14,7 @@ import numpy as np
 from calib.lie import inverse, transform, z_roll_pitch
 from models import CHAIN_NAMES, get_chain
 from sim.scene import Scene
+from sim.vec import norm
 
 EDGE_COSINE = 0.9999
 """A fingertip contact whose normal is further than 0.8 deg from the table's is on an edge."""
@@ -62,60 +63,65 @@ def contact_z_roll_pitch(scene: Scene, side: str) -> np.ndarray:
 
 def normal_distance_m(scene: Scene, side: str) -> float:
     """True height [m] of the contact frame's origin above the true table plane."""
-    s = scene.model.site(get_chain(side).contact_frame).id
+    s = scene.contact_sites[get_chain(side).side]
     P = scene.T_world_plane
     return float(P[:3, 2] @ (scene.data.site_xpos[s] - P[:3, 3]))
 
 
 def table_contacts(scene: Scene, side: str) -> TableContacts:
     """Which fingertips of ``side`` touch the table, how deep, and with what force; other
-    robot parts on the table, and robot parts touching each other."""
+    robot parts on the table, and robot parts touching each other.
+
+    Called after every physics step: the geom tests use the scene's precomputed index arrays
+    and only the table's contacts go through ``mj_contactForce``."""
     m, d = scene.model, scene.data
-    tips = scene.fingertips[side]
     touching, edge = np.zeros(3, dtype=bool), np.zeros(3, dtype=bool)
     depth, force = np.zeros(3), np.zeros(3)
     other, bodies, pair = 0.0, set(), None
     if d.ncon == 0:
         return TableContacts(touching, depth, force, other, (), None, edge)
-    geom, dist = d.contact.geom, d.contact.dist
-    normal = scene.T_world_plane[:3, 2]
+    con = d.contact
+    table, tip_of, robot = scene.table_geom, scene.tip_of_geom[side], scene.robot_geoms
     f6 = np.zeros(6)
-    for k in np.flatnonzero((geom == scene.table_geom).any(axis=1)):
-        g = geom[k, 1] if geom[k, 0] == scene.table_geom else geom[k, 0]
+    for k, (g0, g1) in enumerate(con.geom.tolist()):  # a few contacts: plain Python is fastest
+        if g0 != table and g1 != table:
+            if pair is None and g0 in robot and g1 in robot:
+                pair = (m.body(m.geom_bodyid[g0]).name, m.body(m.geom_bodyid[g1]).name)
+            continue
+        g = g1 if g0 == table else g0
         mujoco.mj_contactForce(m, d, k, f6)
-        hit = np.flatnonzero(tips == g)
-        if hit.size:
-            i = hit[0]
-            touching[i] = touching[i] or dist[k] < 0 or f6[0] > 0
-            depth[i] = max(depth[i], -dist[k])
+        i = tip_of.get(g)
+        if i is not None:
+            dist = con.dist[k]
+            touching[i] = touching[i] or dist < 0 or f6[0] > 0
+            depth[i] = max(depth[i], -dist)
             force[i] += f6[0]
-            edge[i] |= abs(d.contact.frame[k, :3] @ normal) < EDGE_COSINE
-        elif m.geom_bodyid[g] in scene.robot_bodies:
+            edge[i] |= abs(con.frame[k, :3] @ scene.T_world_plane[:3, 2]) < EDGE_COSINE
+        elif g in robot:
             other += f6[0]
             bodies.add(m.body(m.geom_bodyid[g]).name)
-    for k in np.flatnonzero((geom != scene.table_geom).all(axis=1)):
-        b1, b2 = m.geom_bodyid[geom[k, 0]], m.geom_bodyid[geom[k, 1]]
-        if b1 in scene.robot_bodies and b2 in scene.robot_bodies:
-            pair = (m.body(b1).name, m.body(b2).name)
-            break
     return TableContacts(touching, depth, force, other, tuple(sorted(bodies)), pair, edge)
 
 
 class WeldGauge:
     """Largest sole displacement [m] and rotation [rad] from the standing placements (the
-    targets are read once, so that the check is cheap enough for every control tick)."""
+    targets are read once, as contiguous position and flat rotation arrays, so that the check
+    is cheap enough for every control tick)."""
 
     def __init__(self, scene: Scene):
         self.scene = scene
         self.bodies = [scene.model.body(get_chain(s).foot_frame).id for s in CHAIN_NAMES]
         self.targets = [scene.bench.foot_in_world(s) for s in CHAIN_NAMES]
+        self._p = [T[:3, 3].copy() for T in self.targets]
+        self._R_flat = [T[:3, :3].ravel() for T in self.targets]  # xmat's row-major order
 
     def __call__(self) -> tuple[float, float]:
         d = self.scene.data
+        xpos, xmat = d.xpos, d.xmat
         lin, ang = 0.0, 0.0
-        for b, T in zip(self.bodies, self.targets):
-            lin = max(lin, float(np.linalg.norm(d.xpos[b] - T[:3, 3])))
-            c = (float(np.sum(T[:3, :3] * d.xmat[b].reshape(3, 3))) - 1.0) / 2.0
+        for b, p, R in zip(self.bodies, self._p, self._R_flat):
+            lin = max(lin, norm(xpos[b] - p))
+            c = (float((R * xmat[b]).sum()) - 1.0) / 2.0  # trace(R_target^T R)
             ang = max(ang, float(np.arccos(min(1.0, max(-1.0, c)))))
         return lin, ang
 

@@ -11,6 +11,7 @@ import mujoco
 import numpy as np
 
 from models import CHAIN_NAMES
+from sim.geometry import inward_normals
 from sim.ground_truth import TableContacts, WeldGauge, sole_wrench, table_contacts
 from sim.options import ContactOptions
 from sim.scene import Scene
@@ -64,8 +65,7 @@ class Monitor:
     def __init__(self, scene: Scene, side: str, options: ContactOptions, support: np.ndarray):
         self.scene, self.side, self.o = scene, side, options
         self.support = support
-        e = np.roll(support, -1, axis=0) - support  # inward edge normals of the CCW polygon
-        self._normals = np.column_stack([-e[:, 1], e[:, 0]]) / np.linalg.norm(e, axis=1)[:, None]
+        self._normals = inward_normals(support)
         self._offsets = np.sum(self._normals * support, axis=1)
         self._feet = [scene.bench.foot_in_world(s_) for s_ in CHAIN_NAMES]
 
@@ -80,7 +80,7 @@ class Monitor:
         self._force_sum, self._samples = 0.0, 0
 
     def _warning_count(self) -> int:
-        return int(sum(w.number for w in self.scene.data.warning))
+        return int(self.scene.data.warning.number.sum())
 
     def check_warnings(self) -> None:
         """Any MuJoCo warning since the episode began counts as instability."""
@@ -105,8 +105,9 @@ class Monitor:
     def check(self) -> None:
         """Raise `Abort` on the first violated bound (after a control period)."""
         d, o = self.scene.data, self.o
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))) \
-                or np.abs(d.qvel[6:]).max() > MAX_JOINT_SPEED_RAD_S:
+        qvel = d.qvel
+        if not (np.isfinite(d.qpos).all() and np.isfinite(qvel).all()) \
+                or np.abs(qvel[6:]).max() > MAX_JOINT_SPEED_RAD_S:
             raise Abort("unstable", f"non-finite or fast state at t={d.time:.3f} s")
         self._ticks += 1
         if self._ticks % WARNING_CHECK_TICKS == 0:
@@ -125,8 +126,8 @@ class Monitor:
             raise Abort("weld_violation", f"sole moved {1e3 * lin:.3f} mm / "
                                           f"{np.degrees(ang):.4f} deg")
         cop, fz = centre_of_pressure(self.scene, self._feet)
-        margin = float(np.min(self._normals @ cop - self._offsets)) \
-            if np.all(np.isfinite(cop)) else -np.inf
+        margin = float((self._normals @ cop - self._offsets).min()) \
+            if np.isfinite(cop).all() else -np.inf
         self.min_balance_m = min(self.min_balance_m, margin)
         if margin < o.min_balance_margin_m:
             raise Abort("balance_violation", f"centre of pressure {np.round(cop, 3)} m is "
