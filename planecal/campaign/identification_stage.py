@@ -5,6 +5,13 @@ model), and such a posture misleads the calibration. Without peeking at the trut
 identification rejects contacts whose Mahalanobis residual is implausible under the noise model
 (chi2 with 3 degrees of freedom, 0.1 % tail, scaled by the median when the noise model is too
 optimistic), one at a time, refitting after each, at most ``max_rejected_fraction`` of them.
+
+The estimator is the paper's: Levenberg-Marquardt on the base parameters. When it does not
+converge, the data leave a direction nearly flat and LM crawls along it (measured on the paper
+campaign, 27 contacts per chain: the cost fell by 0.02 in 100 iterations while a base parameter
+moved 0.1 m and the unseen-posture error of the left chain grew from 0.3 to 19 mm). The
+estimate is then the MAP one, with the error model's prior on the base parameters
+(`calib.GaussianPrior.from_error_sigmas`), and the report says so.
 """
 
 from __future__ import annotations
@@ -15,6 +22,8 @@ from scipy import stats
 from calib import (
     BaseParameters,
     CalibrationResult,
+    ErrorSigmas,
+    GaussianPrior,
     NoiseModel,
     PlaneContactModel,
     build_identification_problem,
@@ -23,6 +32,25 @@ from calib import (
 
 _CHI2_MEDIAN_3 = float(stats.chi2.median(3))
 _CHI2_TAIL_3 = float(stats.chi2.ppf(0.999, 3))
+LM = "levenberg_marquardt"
+MAP_FALLBACK = "map_after_lm_failed"
+"""The estimators of `identify_contacts`: LM, or MAP with the error model's prior when LM did
+not converge."""
+
+
+def estimate(model: PlaneContactModel, base: BaseParameters, postures: dict,
+             noise: NoiseModel, weighting: str, max_iterations: int = 100
+             ) -> tuple[CalibrationResult, str]:
+    """LM; MAP with the error model's prior when LM does not converge within
+    ``max_iterations`` (and the noise model is known, which MAP needs to weigh data against
+    prior)."""
+    res = solve(build_identification_problem(model, postures, noise, weighting, base),
+                max_iterations)
+    if res.converged or weighting != "gls" or not noise.is_known:
+        return res, LM
+    prior = GaussianPrior.from_error_sigmas(base, ErrorSigmas())
+    return solve(build_identification_problem(model, postures, noise, weighting, base,
+                                              prior=prior), max_iterations), MAP_FALLBACK
 
 
 def mahalanobis(model: PlaneContactModel, result: CalibrationResult, postures: dict,
@@ -38,24 +66,25 @@ def mahalanobis(model: PlaneContactModel, result: CalibrationResult, postures: d
 def identify_contacts(model: PlaneContactModel, base: BaseParameters,
                       contacts: list[dict], noise: NoiseModel, weighting: str = "gls",
                       max_rejected_fraction: float = 0.1) -> tuple[CalibrationResult, list[dict],
-                                                                   list[dict]]:
+                                                                   list[dict], str]:
     """Calibrate from the successful contacts, rejecting implausible ones.
 
     Returns:
-        The result, the contacts used, the contacts rejected (each with its ``d2``).
+        The result, the contacts used, the contacts rejected (each with its ``d2``), the
+        estimator (`LM` or `MAP_FALLBACK`).
     """
     used = [c for c in contacts if c["success"] and c["q_encoders"] is not None]
     rejected: list[dict] = []
     max_rej = int(max_rejected_fraction * len(used))
     while True:
         postures = _postures(model, used)
-        res = solve(build_identification_problem(model, postures, noise, weighting, base))
+        res, estimator = estimate(model, base, postures, noise, weighting)
         d2 = mahalanobis(model, res, postures, noise, weighting)
         scale = max(1.0, float(np.median(d2)) / _CHI2_MEDIAN_3)
         order = [c for s in model.space.chains for c in used if c["side"] == s]
         worst = int(np.argmax(d2))
         if d2[worst] <= _CHI2_TAIL_3 * scale or len(rejected) >= max_rej:
-            return res, order, rejected
+            return res, order, rejected, estimator
         bad = order[worst]
         rejected.append({**bad, "d2": float(d2[worst]), "d2_threshold": _CHI2_TAIL_3 * scale})
         used = [c for c in used if c is not bad]

@@ -77,6 +77,7 @@ def build_report(c: Campaign) -> dict:
             "rejected": r["identification"]["rejected"],
             **{k: ident[k] for k in ("n_base", "weighting", "iterations", "converged", "reason",
                                      "condition_number", "chi2_per_dof")},
+            "estimator": ident.get("estimator", "levenberg_marquardt"),
         },
         "validation": validation,
         "recovery": r["identification"]["recovery"],

@@ -107,7 +107,12 @@ def identification_section(folder: Path, r: dict) -> list[str]:
     for when in ("before", "after"):
         rows.append(["**all**", "nominal" if when == "before" else "calibrated", i.get("n_used")]
                     + [get(i, when, k) for k, _ in ZRP])
-    out += [f"Levenberg-Marquardt on {num(i.get('n_base'))} base parameters, "
+    if i.get("estimator") == "map_after_lm_failed":
+        out += ["Levenberg-Marquardt did not converge (a nearly flat direction: the cost "
+                "hardly falls while the parameters drift), so the estimate below is the MAP one "
+                "with the error model's prior on the base parameters.", ""]
+    out += [f"{'MAP' if i.get('estimator') == 'map_after_lm_failed' else 'Levenberg-Marquardt'}"
+            f" on {num(i.get('n_base'))} base parameters, "
             f"{i.get('weighting', MISSING)} weighting: {num(i.get('iterations'))} iterations, "
             f"converged: {num(i.get('converged'))} ({i.get('reason', MISSING)}), condition "
             f"number {num(i.get('condition_number'))}, chi2 per dof "

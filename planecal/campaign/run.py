@@ -169,7 +169,7 @@ class Campaign:
             sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
             base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
         noise = self.sc.identification.noise(self.sc.experiment, _samples_averaged())
-        res, used, rejected = identify_contacts(model, base, contacts, noise,
+        res, used, rejected, estimator = identify_contacts(model, base, contacts, noise,
                                                 self.sc.identification.weighting)
         contact = {s: self.bench.contact_in_tool(s) for s in CHAIN_NAMES}
         write_urdf(self.work.path("calibrated.urdf"), res.errors, contact,
@@ -181,7 +181,7 @@ class Campaign:
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
         return {
-            "result": res.to_json_dict(),
+            "result": {**res.to_json_dict(), "estimator": estimator},
             "used": [[c["side"], c["row"]] for c in used],
             "rejected": [{"side": c["side"], "row": c["row"], "d2": c["d2"],
                           "d2_threshold": c["d2_threshold"],
