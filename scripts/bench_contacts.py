@@ -25,6 +25,7 @@ sys.path.insert(0, str(_HERE.parent))
 
 import sim  # noqa: E402
 from calib import GeometricErrors  # noqa: E402
+from calib.atomic import atomic_write_text  # noqa: E402
 from sim.contact_result import PHASES  # noqa: E402
 
 
@@ -91,7 +92,7 @@ def main() -> int:
                   f" {f['detail']}")
         sys.stdout.flush()
         if args.json is not None:  # written as it goes
-            args.json.write_text(json.dumps(out, indent=2) + "\n")
+            atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
     ok = sum(r["succeeded"] for r in out["chains"])
     n = sum(r["attempted"] for r in out["chains"])
     print(f"total: {ok}/{n} ok ({100 * ok / n:.1f} %), cpu "

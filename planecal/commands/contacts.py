@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from calib.atomic import atomic_savez
 from planecal.commands._common import dumps, positive_int, print_json
 
 
@@ -54,7 +55,7 @@ def run(args) -> int:
     def on_result(i: int, res) -> None:
         records.append({"target": targets[i]._asdict(), **res.to_json_dict()})
         if args.out is not None:
-            _save_series(args.out / f"contact_{i:03d}.npz", res.series.as_arrays())
+            atomic_savez(args.out / f"contact_{i:03d}.npz", res.series.as_arrays())
             atomic_write_text(args.out / "contacts.json", dumps(records) + "\n")
         ok = sum(r["success"] for r in records)
         bar.set_postfix_str(f"ok {ok}/{len(records)}")
@@ -80,11 +81,3 @@ def run(args) -> int:
           f"simulated per contact on {platform.machine()} x{os.cpu_count()}")
     return 0
 
-
-def _save_series(path: Path, arrays: dict) -> None:
-    """``np.savez`` to a temporary file beside ``path``, then rename (atomic)."""
-    import numpy as np
-
-    tmp = path.with_name(f".{path.name}.tmp.npz")
-    np.savez(tmp, **arrays)
-    os.replace(tmp, path)
