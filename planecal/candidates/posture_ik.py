@@ -143,6 +143,7 @@ class PostureIK:
                  / ca.DM(self.kin.effort_limits(arm)) if arm else ca.SX(0, 1))
         g_eq, g_in = ca.vertcat(*g_eq), ca.vertcat(*g_in)
         self._n_eq, n_in = g_eq.shape[0], g_in.shape[0]
+        # the contact frame's orientation rows: -R_pc[2, 2] (its z against the normal) first
         self._contact_rows = slice(self._n_eq + g_com.shape[0], self._n_eq + n_in)
         cost = ca.sumsqr(x[6:] - q_ref)
         if s.thigh_weight > 0:
@@ -151,7 +152,6 @@ class PostureIK:
             cost = cost + s.shoulder_weight * self._shoulder_penalty(x[6:])
         nlp = {"x": x, "p": ca.vertcat(target, q_ref), "f": cost,
                "g": ca.vertcat(g_eq, g_in, g_tau)}
-        self._normal_row = self._n_eq + g_com.shape[0]
         self.solver, self._finish = (None if options is None else compiled_nlpsol(
             f"contact_ik_{ch.side}", nlp,
             {"print_time": False, "error_on_fail": False, **options}, cache_root() / "jit")
@@ -221,7 +221,7 @@ class PostureIK:
         stats = self.solver.stats()
         status, iterations = str(stats["return_status"]), int(stats["iter_count"])
         if self._finish is not None and status == "Maximum_Iterations_Exceeded":
-            if -float(sol["g"][self._normal_row]) < self.settings.reversed_normal_cos:
+            if -float(sol["g"][self._contact_rows.start]) < self.settings.reversed_normal_cos:
                 status = REVERSED_STATUS
             else:
                 sol = self._finish(x0=sol["x"], p=p, **self._bounds)
