@@ -3,25 +3,9 @@
 Pure calibration mathematics: never imports MuJoCo.
 """
 
-from calib.crossval import CrossValidation, cross_validate, select_by_cv
-from calib.detmax import DetmaxResult, DetmaxRun, detmax
-from calib.doptimal import DOptimalDesign, certificate, d_optimal_weights
-from calib.errors import ErrorSigmas, GeometricErrors
-from calib.estimators import Method, estimate
-from calib.identifiability import (
-    BaseParameters,
-    analyse,
-    base_parameters,
-    random_contact_postures,
-    random_postures,
-)
-from calib.identify import (
-    CalibrationResult,
-    IdentificationProblem,
-    build_identification_problem,
-    solve,
-)
-from calib.information import (
+from planecal.calib.design.detmax import DetmaxResult, DetmaxRun, detmax
+from planecal.calib.design.doptimal import DOptimalDesign, certificate, d_optimal_weights
+from planecal.calib.design.information import (
     CandidateInformation,
     candidate_information,
     check_identifiable,
@@ -29,19 +13,35 @@ from calib.information import (
     o1,
     o1_from_logdet,
 )
-from calib.iroc import IrocSelection, iroc, o1_along
-from calib.kinematics import ChainModel, Evaluation
-from calib.log_calibration import LogCalibration, calibrate
-from calib.logs import JointLog, read_chain_postures, read_joint_log
-from calib.model import PlaneContactModel, Stacked, build_model
-from calib.noise import NoiseModel
-from calib.parameters import ParameterSpace, chain_parameter_names
-from calib.plane_fit import PlaneFit, fit_plane
-from calib.pool import ChainPostures, Pool, load_pool, save_pool
-from calib.prior import GaussianPrior
-from calib.residuals import residual_stats
-from calib.synthetic import contact_postures, encoder_readings
-from calib.urdf import perturbed_urdf, write_urdf
+from planecal.calib.design.iroc import IrocSelection, iroc, o1_along
+from planecal.calib.design.pool import ChainPostures, Pool, load_pool, save_pool
+from planecal.calib.estimation.estimators import Method, estimate
+from planecal.calib.estimation.identify import (
+    CalibrationResult,
+    IdentificationProblem,
+    build_identification_problem,
+    solve,
+)
+from planecal.calib.estimation.prior import GaussianPrior
+from planecal.calib.estimation.residuals import residual_stats
+from planecal.calib.logs.crossval import CrossValidation, cross_validate, select_by_cv
+from planecal.calib.logs.joint_log import JointLog, read_chain_postures, read_joint_log
+from planecal.calib.logs.log_calibration import LogCalibration, calibrate
+from planecal.calib.logs.plane_fit import PlaneFit, fit_plane
+from planecal.calib.model.identifiability import (
+    BaseParameters,
+    analyse,
+    base_parameters,
+    random_contact_postures,
+    random_postures,
+)
+from planecal.calib.model.kinematics import ChainModel, Evaluation
+from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.plane_contact import PlaneContactModel, Stacked, build_model
+from planecal.calib.model.synthetic import contact_postures, encoder_readings
+from planecal.models.geometric_errors import ErrorSigmas, GeometricErrors
+from planecal.models.parameters import ParameterSpace, chain_parameter_names
+from planecal.models.urdf import perturbed_urdf, write_urdf
 
 __all__ = [
     "BaseParameters",

@@ -1,9 +1,9 @@
 """Robot models: where the TALOS description lives, and the calibrated chains."""
 
-from models.bench import Bench, Gripper, Table, standing_foot_placements
-from models.chains import CHAIN_NAMES, Chain, get_chain
-from models.exceptions import InvalidName, PlanecalError
-from models.talos import (
+from planecal.errors import InvalidName, PlanecalError
+from planecal.models.bench import Bench, Gripper, Table, standing_foot_placements
+from planecal.models.chains import CHAIN_NAMES, Chain, get_chain
+from planecal.models.talos import (
     PACKAGE_ROOT,
     SRDF_PATH,
     URDF_PATH,

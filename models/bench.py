@@ -15,9 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from models.chains import get_chain
-from models.exceptions import PlanecalError
-from models.talos import half_sitting, half_sitting_base_pose, load_pinocchio_model
+from planecal.errors import PlanecalError
+from planecal.models.chains import get_chain
+from planecal.models.talos import half_sitting, half_sitting_base_pose, load_pinocchio_model
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from models.exceptions import InvalidName
+from planecal.errors import InvalidName
 
 CHAIN_NAMES = ("left", "right")
 TORSO_JOINTS = ("torso_1_joint", "torso_2_joint")

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from models.chains import get_chain
+from planecal.models.chains import get_chain
 
 
 def arm_torque_ratio(model: pin.Model, data: pin.Data, q: np.ndarray, side: str) -> float:

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from models.exceptions import PlanecalError
+from planecal.errors import PlanecalError
 
 
 def _share_dir() -> Path:

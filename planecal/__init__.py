@@ -1,10 +1,15 @@
-"""planecal: virtual single-plane calibration campaigns of TALOS (the CLI and the campaign)."""
+"""planecal: virtual single-plane calibration campaigns of the TALOS humanoid.
 
-import os
+One installed package; its layers import one way only (a test checks it):
 
-# One BLAS thread unless told otherwise: the calibration's matrices are small (<= ~200 columns),
-# and on a shared 2-core machine OpenBLAS's threads made a 108 x 108 solve take 8 ms instead of
-# 0.1 ms. Only effective when numpy is not imported yet (the CLI's case).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+- `planecal.models`: the robot description: TALOS, chains, bench, geometric error parameters,
+  rigid transforms, URDF export. Imports nothing of planecal but the basics.
+- `planecal.calib`: the calibration mathematics (model, design, estimation, logs); never MuJoCo.
+- `planecal.sim`: everything MuJoCo (world, robot, IK, control) and the candidate pool.
+- the application: `planecal.campaign`, `planecal.commands`, `planecal.plots`, the scenario.
+
+The basics every layer may import: `planecal.errors`, `planecal.atomic`, `planecal.blas`,
+`planecal.paths`, `planecal.settings`. Importing planecal changes nothing in the environment.
+"""
 
 __version__ = "0.1.0"

@@ -7,9 +7,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
-from models.exceptions import PlanecalError
+from planecal.errors import PlanecalError
 
 SUBCOMMANDS = (
     "campaign",
@@ -41,6 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    # One BLAS thread unless told otherwise, set where the work is launched (before numpy is
+    # imported): the calibration's matrices are small (<= ~200 columns), and on a shared 2-core
+    # machine OpenBLAS's threads made a 108 x 108 solve take 8 ms instead of 0.1 ms.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "command", None):

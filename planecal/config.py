@@ -11,9 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calib.errors import ErrorSigmas
-from calib.noise import NoiseModel
-from models import Bench, Gripper, Table
+from planecal.calib.model.noise import NoiseModel
+from planecal.models import Bench, Gripper, Table
+from planecal.models.geometric_errors import ErrorSigmas
 from planecal.settings import one_of, within
 
 _MM, _DEG = 1e-3, float(np.deg2rad(1.0))
@@ -101,7 +101,8 @@ class IdentificationConfig:
     ``remap``: how identified base parameters become URDF parameters. "paper" puts each on its
     independent parameter and the dependent ones at 0; "prior" (default) spreads each over the
     parameters it groups in proportion to the error model's variances
-    (`calib.BaseParameters.with_prior_remap`): the same base parameters, but a URDF that stays
+    (`planecal.calib.BaseParameters.with_prior_remap`): the same base parameters, but a URDF that
+    stays
     plausible for whole-body planning (the validation plans with it).
     """
 

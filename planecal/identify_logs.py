@@ -13,13 +13,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from calib.crossval import NOISE_GRID, noise_candidates, select_by_cv
-from calib.estimators import Method, manifold_regressor
-from calib.lie import tilt_error
-from calib.log_calibration import LogCalibration, calibrate, nominal_model
-from calib.logs import read_chain_postures
-from calib.urdf import write_urdf
-from models import Bench, Gripper, Table
+from planecal.calib.estimation.estimators import Method, manifold_regressor
+from planecal.calib.logs.crossval import NOISE_GRID, noise_candidates, select_by_cv
+from planecal.calib.logs.joint_log import read_chain_postures
+from planecal.calib.logs.log_calibration import LogCalibration, calibrate, nominal_model
+from planecal.models import Bench, Gripper, Table
+from planecal.models.lie import tilt_error
+from planecal.models.urdf import write_urdf
 
 
 def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: Sequence[Path],
@@ -31,8 +31,8 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
 
     Args:
         chains: chain sides; two chains are identified together (torso shared).
-        train, validate: joint logs (`calib.logs`).
-        method, weighting: the estimator (`calib.estimators.Method`).
+        train, validate: joint logs (`planecal.calib.logs.joint_log`).
+        method, weighting: the estimator (`planecal.calib.estimation.estimators.Method`).
         noise: for "map": ("cv", None) to choose it by cross-validation on ``train``, or
             (kind, sigma) with kind "contact" [m and rad] or "encoder" [rad].
         folds: folds of the cross-validation.
@@ -42,7 +42,7 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
 
     Returns:
         The report: per chain "train" / "validation" / "validation_table_refitted" (each
-        "before" / "after" `calib.residual_stats`), "plane_initialisation", ...
+        "before" / "after" `planecal.calib.residual_stats`), "plane_initialisation", ...
     """
     bench = Bench(table=Table(height_m=table_height_m),
                   gripper=Gripper(contact_depth_m=contact_depth_m))

@@ -1,6 +1,7 @@
 """The selection's view of a candidate pool (chain postures and their chains), and synthetic pools.
 
-The file format is `calib.pool` (written by `planecal candidates`). Selection needs only each
+The file format is `planecal.calib.design.pool` (written by `planecal candidates`). Selection needs
+only each
 candidate's chain posture and chain; `read_pool` loads and validates a pool file and returns that
 view. `synthetic_pool` makes exact nominal contacts of random in-limit joint draws (no balance,
 no collision check): enough to develop and test selection without generating a real pool.
@@ -13,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.pool import Pool, load_pool, save_pool
-from models import CHAIN_NAMES, Bench, get_chain, half_sitting, half_sitting_base_pose
-from models.talos import joint_limits
+from planecal.calib.design.pool import Pool, load_pool, save_pool
+from planecal.models import CHAIN_NAMES, Bench, get_chain, half_sitting, half_sitting_base_pose
+from planecal.models.talos import joint_limits
 
 
 @dataclass(frozen=True)
@@ -49,13 +50,13 @@ class PoolPostures:
 
 
 def read_pool(path: str | Path) -> PoolPostures:
-    """Load and validate a pool file (`calib.load_pool`) and return its chain postures."""
+    """Load and validate a pool file (`planecal.calib.load_pool`) and return its chain postures."""
     return PoolPostures.from_pool(load_pool(path), Path(path))
 
 
 def synthetic_pool(n: int, seed: int = 0, model=None) -> PoolPostures:
     """``n`` exact nominal contacts of random in-limit draws, alternately left and right chain."""
-    from calib import build_model, random_contact_postures
+    from planecal.calib import build_model, random_contact_postures
 
     model = model or build_model()
     post = random_contact_postures(model, (n + 1) // 2, seed)
@@ -69,7 +70,8 @@ def synthetic_pool(n: int, seed: int = 0, model=None) -> PoolPostures:
 
 
 def write_pool(path: str | Path, postures: PoolPostures, bench: Bench | None = None) -> Path:
-    """Write chain postures as a `calib.pool` file, for tests and benchmarks of the selection.
+    """Write chain postures as a `planecal.calib.design.pool` file, for tests and benchmarks of the
+    selection.
 
     Only the chain joints and ``chain`` are meaningful: the other joints are at half-sitting,
     the base at the SRDF half-sitting pose, one target per chain at the table centre.

@@ -12,8 +12,6 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from models.exceptions import PlanecalError
-from planecal.candidates.config import CandidatesConfig
 from planecal.config import (
     BenchConfig,
     ExperimentConfig,
@@ -23,7 +21,9 @@ from planecal.config import (
     TruthConfig,
     ValidationConfig,
 )
+from planecal.errors import PlanecalError
 from planecal.settings import check_value, table_fields
+from planecal.sim.candidates.config import CandidatesConfig
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -17,14 +17,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from calib import analyse, build_model
-from calib.atomic import atomic_savez
-from calib.detmax import DetmaxResult, detmax
-from calib.doptimal import DEFAULT_EFFICIENCY, d_optimal_weights
-from calib.information import CandidateInformation, candidate_information, check_identifiable
-from calib.iroc import IrocSelection, iroc
-from models import CHAIN_NAMES
-from models.exceptions import PlanecalError
+from planecal.atomic import atomic_savez
+from planecal.calib import analyse, build_model
+from planecal.calib.design.detmax import DetmaxResult, detmax
+from planecal.calib.design.doptimal import DEFAULT_EFFICIENCY, d_optimal_weights
+from planecal.calib.design.information import (
+    CandidateInformation,
+    candidate_information,
+    check_identifiable,
+)
+from planecal.calib.design.iroc import IrocSelection, iroc
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES
 from planecal.pool_file import PoolPostures
 
 COMBINED = "combined"

@@ -11,8 +11,8 @@ import math
 import typing
 from dataclasses import fields
 
-from models import CHAIN_NAMES
-from models.exceptions import PlanecalError
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES
 
 
 def within(lo: float, hi: float) -> dict:

@@ -19,10 +19,10 @@ from pathlib import Path
 
 import numpy as np
 
-from models.statics import arm_torque_ratio
-from planecal.candidates import generate_pool
-from planecal.candidates.collision import free_flyer_model
+from planecal.models.statics import arm_torque_ratio
 from planecal.scenario import load_scenario
+from planecal.sim.candidates import generate_pool
+from planecal.sim.candidates.collision import free_flyer_model
 
 _HERE = Path(__file__).parent
 _PAPER = _HERE.parent / "scenarios" / "paper.toml"

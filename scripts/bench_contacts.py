@@ -23,10 +23,10 @@ import numpy as np
 _HERE = Path(__file__).parent
 sys.path.insert(0, str(_HERE.parent))
 
-import sim  # noqa: E402
-from calib import GeometricErrors  # noqa: E402
-from calib.atomic import atomic_write_text  # noqa: E402
-from sim.contact_result import PHASES  # noqa: E402
+from planecal import sim  # noqa: E402
+from planecal.atomic import atomic_write_text  # noqa: E402
+from planecal.calib import GeometricErrors  # noqa: E402
+from planecal.sim.control.contact_result import PHASES  # noqa: E402
 
 
 def bench_chain(side: str, n: int, seed: int, error_seed: int) -> dict:

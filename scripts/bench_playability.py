@@ -2,7 +2,8 @@
 
 Builds (or reads from the cache) a pool with ``planecal candidates``' generator, then, for N
 seeded pool rows per chain, each from ``robot.stand()`` on the true robot (default injected
-errors, seed 0): ``sim.play_contact`` (a true 3-point contact?) and ``sim.hold_posture``
+errors, seed 0): ``planecal.sim.play_contact`` (a true 3-point contact?) and
+``planecal.sim.hold_posture``
 (position control to the nominal goal, table collision off). Prints, with the machine: success
 rates, failure reasons, the drift of the recorded posture from the planned goal, and wall
 seconds per contact (shared 2-core machine: timings are noisy).
@@ -29,11 +30,11 @@ sys.path.insert(0, str(_HERE.parent))
 
 from _machine import machine_line  # noqa: E402
 
-from calib import GeometricErrors  # noqa: E402
-from calib.pool import Pool  # noqa: E402
-from models import get_chain  # noqa: E402
-from planecal.candidates import CandidatesConfig, build_pool  # noqa: E402
+from planecal.calib import GeometricErrors  # noqa: E402
+from planecal.calib.design.pool import Pool  # noqa: E402
+from planecal.models import get_chain  # noqa: E402
 from planecal.scenario import load_scenario  # noqa: E402
+from planecal.sim.candidates import CandidatesConfig, build_pool  # noqa: E402
 
 POOLS = {
     "quick": lambda: load_scenario(_HERE.parent / "scenarios" / "quick.toml").candidates,
@@ -58,7 +59,7 @@ _POOL: Pool | None = None
 
 def _init(error_seed: int, pool: Pool) -> None:
     global _ROBOT, _POOL
-    import sim
+    from planecal import sim
 
     _ROBOT = sim.SimRobot(sim.build_scene(GeometricErrors.sample(error_seed)))
     _POOL = pool
@@ -71,7 +72,7 @@ def _goal(pool: Pool, row: int) -> np.ndarray:
 
 def play_row(job) -> dict:
     """One pool row: a contact, then a hold of its nominal goal, each from standing."""
-    import sim
+    from planecal import sim
 
     side, row, do_hold = job
     rb, pool = _ROBOT, _POOL

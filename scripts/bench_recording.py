@@ -25,7 +25,7 @@ sys.path.insert(0, str(_HERE))
 
 from _machine import machine_line  # noqa: E402
 
-from planecal.campaign.recording_stage import write_recording  # noqa: E402
+from planecal.campaign.recording.stage import write_recording  # noqa: E402
 
 
 def entity_bytes(path: Path) -> collections.Counter:

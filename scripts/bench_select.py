@@ -29,11 +29,11 @@ import numpy as np
 _HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(_HERE.parent))
 
-from calib.atomic import atomic_savez  # noqa: E402
-from calib.detmax import detmax  # noqa: E402
-from calib.doptimal import certificate  # noqa: E402
-from calib.information import candidate_information  # noqa: E402
-from calib.iroc import iroc  # noqa: E402
+from planecal.atomic import atomic_savez  # noqa: E402
+from planecal.calib.design.detmax import detmax  # noqa: E402
+from planecal.calib.design.doptimal import certificate  # noqa: E402
+from planecal.calib.design.information import candidate_information  # noqa: E402
+from planecal.calib.design.iroc import iroc  # noqa: E402
 from planecal.pool_file import read_pool, synthetic_pool, write_pool  # noqa: E402
 from planecal.selection import COMBINED, ModelSelection, model_and_base  # noqa: E402
 
@@ -178,7 +178,7 @@ def main() -> int:
 
 def _figaroh(args, pool, info, sel, res) -> None:
     """figaroh on left-chain sub-pools (tractable), then on the full pool under the caps."""
-    from calib.doptimal import d_optimal_weights
+    from planecal.calib.design.doptimal import d_optimal_weights
 
     out = []
     if args.figaroh_timeout <= 0:

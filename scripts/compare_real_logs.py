@@ -2,7 +2,8 @@
 
     .venv/bin/python scripts/compare_real_logs.py [--folds 5] [--json out.json]
 
-For each chain alone and both together, and each method (`calib.estimators`): RMS on the
+For each chain alone and both together, and each method (`planecal.calib.estimation.estimators`):
+RMS on the
 training postures, K-fold cross-validated RMS on them (and the CV score that picks the default,
 without looking at the held-out files), then the held-out RMS before/after calibration with the
 training table plane, and with the plane refitted to the held-out postures. Prints the machine
@@ -24,11 +25,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # small matrices: threads on
 
 from tqdm import tqdm  # noqa: E402
 
-from calib.crossval import NOISE_GRID, cross_validate, noise_candidates  # noqa: E402
-from calib.estimators import Method, manifold_regressor  # noqa: E402
-from calib.log_calibration import calibrate, nominal_model  # noqa: E402
-from calib.logs import read_chain_postures  # noqa: E402
-from calib.residuals import COMPONENTS  # noqa: E402
+from planecal.calib.estimation.estimators import Method, manifold_regressor  # noqa: E402
+from planecal.calib.estimation.residuals import COMPONENTS  # noqa: E402
+from planecal.calib.logs.crossval import NOISE_GRID, cross_validate, noise_candidates  # noqa: E402
+from planecal.calib.logs.joint_log import read_chain_postures  # noqa: E402
+from planecal.calib.logs.log_calibration import calibrate, nominal_model  # noqa: E402
 from planecal.commands._common import dumps, reference_logs_dir  # noqa: E402
 
 FIGAROH = {"left": ("5.6-5.8", 0.42, 0.49), "right": ("8.0", 0.98, 0.59)}

@@ -2,13 +2,15 @@
 
 For each chain, at the standing posture (half-sitting, elbows flexed) and at seeded reaching
 postures planned on the table, the same commands are played on the rigid robot and on robots
-with passive hips (`sim.hip_flex`), with the default injected geometric errors:
+with passive hips (`planecal.sim.world.hip_flex`), with the default injected geometric errors:
 
-- *gravity*: the posture is held with the table's collisions off (`sim.hold_posture`); printed
+- *gravity*: the posture is held with the table's collisions off (`planecal.sim.hold_posture`);
+printed
   are the hip deflections, how far the contact frame is from where the rigid robot puts it
   (position [mm], rotation [deg]), and what the calibration would see: the true rigid model at
   the measured encoders against the true contact frame (6D sole -> contact error);
-- *contact*: the 3-point contact is played on the table (`sim.play_contact`, gravity plus the
+- *contact*: the 3-point contact is played on the table (`planecal.sim.play_contact`, gravity plus
+the
   15 N contact force); printed is the residual of the true rigid model at the recorded
   encoders against the true (z, roll, pitch): the unmodelled measurement error.
 
@@ -30,12 +32,15 @@ import numpy as np
 _HERE = Path(__file__).parent
 sys.path.insert(0, str(_HERE.parent))
 
-import sim  # noqa: E402
-from calib import GeometricErrors, build_model  # noqa: E402
-from calib.lie import inverse  # noqa: E402
-from models import get_chain  # noqa: E402
-from sim.ground_truth import body_pose, site_pose  # noqa: E402
-from sim.hip_flex import TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD, hip_flex_deflections_rad  # noqa: E402
+from planecal import sim  # noqa: E402
+from planecal.calib import GeometricErrors, build_model  # noqa: E402
+from planecal.models import get_chain  # noqa: E402
+from planecal.models.lie import inverse  # noqa: E402
+from planecal.sim.world.ground_truth import body_pose, site_pose  # noqa: E402
+from planecal.sim.world.hip_flex import (  # noqa: E402
+    TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD,
+    hip_flex_deflections_rad,
+)
 
 AXES = {"roll (x)": ("x",), "pitch (y)": ("y",), "roll+pitch": ("x", "y")}
 

@@ -16,9 +16,9 @@ import sys
 import time
 from pathlib import Path
 
-from calib.pool import load_pool
-from planecal.candidates.verify import verify_pool
+from planecal.calib.design.pool import load_pool
 from planecal.scenario import load_scenario
+from planecal.sim.candidates.verify import verify_pool
 
 _HERE = Path(__file__).parent
 

@@ -1,15 +1,35 @@
 """The virtual experiment in MuJoCo: the true (error-injected) TALOS on its bench, its sensors,
 and the paper's contact controller.
 
-Everything MuJoCo lives here; the calibration (`calib`) never sees inside.
+Everything MuJoCo lives here; the calibration (`planecal.calib`) never sees inside.
 """
 
-from sim.batch import ContactSummary, play_targets, random_targets
-from sim.contact import ContactEpisode
-from sim.contact_result import PHASES, REASONS, ContactResult, GroundTruth, TimeSeries
-from sim.episode import Episode
-from sim.free_motion import FreeMotionEpisode
-from sim.geometry import (
+from planecal.sim.control.batch import ContactSummary, play_targets, random_targets
+from planecal.sim.control.contact import ContactEpisode
+from planecal.sim.control.contact_result import (
+    PHASES,
+    REASONS,
+    ContactResult,
+    GroundTruth,
+    TimeSeries,
+)
+from planecal.sim.control.episode import Episode
+from planecal.sim.control.free_motion import FreeMotionEpisode
+from planecal.sim.control.hold import PoseMeasurement, hold_posture
+from planecal.sim.control.play import (
+    TableTarget,
+    goal_configuration,
+    plan_goal,
+    play_contact,
+    play_target,
+)
+from planecal.sim.ik.planning_model import PlanningModel
+from planecal.sim.ik.types import IKOptions, IKSolution
+from planecal.sim.ik.whole_body_ik import WholeBodyIK
+from planecal.sim.options import ContactOptions, EncoderOptions, SceneOptions, ServoGains
+from planecal.sim.robot.sim_robot import SimRobot
+from planecal.sim.robot.wrench import HandPayload, WrenchEstimator, hand_payload
+from planecal.sim.world.geometry import (
     calibration_tool_mesh,
     hand_geoms,
     lowest_point_m,
@@ -17,27 +37,19 @@ from sim.geometry import (
     stock_gripper_clearance_m,
     support_polygon,
 )
-from sim.ground_truth import (
+from planecal.sim.world.ground_truth import (
     contact_in_plane,
     contact_z_roll_pitch,
     normal_distance_m,
     table_contacts,
     weld_violation,
 )
-from sim.hip_flex import (
+from planecal.sim.world.hip_flex import (
     TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD,
     hip_flex_deflections_rad,
     hip_flex_joint_name,
 )
-from sim.hold import PoseMeasurement, hold_posture
-from sim.ik_types import IKOptions, IKSolution
-from sim.options import ContactOptions, EncoderOptions, SceneOptions, ServoGains
-from sim.planning_model import PlanningModel
-from sim.play import TableTarget, goal_configuration, plan_goal, play_contact, play_target
-from sim.robot import SimRobot
-from sim.scene import Scene, build_scene
-from sim.whole_body_ik import WholeBodyIK
-from sim.wrench import HandPayload, WrenchEstimator, hand_payload
+from planecal.sim.world.scene import Scene, build_scene
 
 __all__ = [
     "PHASES",

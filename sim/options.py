@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from models.exceptions import PlanecalError
-from sim.hip_flex import check_hip_flex
+from planecal.errors import PlanecalError
+from planecal.sim.world.hip_flex import check_hip_flex
 
 
 @dataclass(frozen=True)
@@ -94,8 +94,9 @@ class SceneOptions:
             (its fine corrections are smaller); a real robot's current loops compensate most
             of it, so 20 % is kept.
         hip_flex_stiffness_nm_per_rad: stiffness [N m/rad] of a passive, unsensed hinge at
-            each hip (`sim.hip_flex`); 0: rigid hips (no such joint at all), else in
-            [500, 1e6] at a 2 ms step. `sim.TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD` is TALOS's.
+            each hip (`planecal.sim.world.hip_flex`); 0: rigid hips (no such joint at all), else in
+            [500, 1e6] at a 2 ms step. `planecal.sim.TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD` is
+            TALOS's.
         hip_flex_axes: which pelvis axes flex: "x" (roll) and/or "y" (pitch); both by
             default, as Villa et al. model TALOS. In double support the pitch carries the
             upper body's weight moment alone (the two hip pitch axes are one line), while
@@ -144,7 +145,8 @@ class ContactOptions:
         free_speed_rad_s: peak joint speed [rad/s] of free motions (min-jerk profile) ...
         body_speed_rad_s: ... and of the legs and torso pitch, which carry the CoM ...
         max_cop_shift_m: ... and slow enough that the planned motion's inertia (CoM
-            acceleration and angular momentum, `sim.zmp`) moves the centre of pressure by less
+            acceleration and angular momentum, `planecal.sim.control.zmp`) moves the centre of
+            pressure by less
             than this [m]. (A single 0.3 rad/s body cap did that too, but slowed every motion.)
         hand_speed_m_s, hand_speed_rad_s: peak hand speeds of free motions (min-jerk).
         lift_speed_m_s: speed [m/s] of the straight lift to the transfer height and of the

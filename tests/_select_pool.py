@@ -6,7 +6,7 @@ import functools
 
 import numpy as np
 
-from calib.information import CandidateInformation, candidate_information
+from planecal.calib.design.information import CandidateInformation, candidate_information
 from planecal.pool_file import synthetic_pool
 from planecal.selection import model_and_base
 

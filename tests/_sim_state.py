@@ -5,7 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from models import get_chain, joint_limits
+from planecal.models import get_chain, joint_limits
 
 
 def random_state(scene, rng: np.random.Generator) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (planecal/__init__.py)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (planecal.cli.main)
 
 import csv  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -13,10 +13,12 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-import calib  # noqa: E402
-import models  # noqa: E402
-from models import get_chain  # noqa: E402
+from planecal import (
+    calib,  # noqa: E402
+    models,  # noqa: E402
+)
 from planecal.commands._common import REAL_LOGS_ENV, reference_logs_dir  # noqa: E402
+from planecal.models import get_chain  # noqa: E402
 
 TALOS_LOG_JOINTS = (
     [f"arm_left_{i}_joint" for i in range(1, 8)] + [f"arm_right_{i}_joint" for i in range(1, 8)]
@@ -89,21 +91,21 @@ TRUTH_SEED = 0
 
 @pytest.fixture(scope="session")
 def truth():
-    from calib import GeometricErrors
+    from planecal.calib import GeometricErrors
 
     return GeometricErrors.sample(TRUTH_SEED)
 
 
 @pytest.fixture(scope="session")
 def scene(truth):
-    import sim
+    from planecal import sim
 
     return sim.build_scene(truth)
 
 
 @pytest.fixture(scope="session")
 def robot(scene):
-    import sim
+    from planecal import sim
 
     rb = sim.SimRobot(scene)
     rb.stand()

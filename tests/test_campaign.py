@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import models
+from planecal import models
 from planecal.campaign import run_campaign
 from planecal.scenario import load_scenario
 

@@ -14,10 +14,10 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from models import Bench
-from models.exceptions import PlanecalError
-from planecal.campaign.recording_stage import write_recording
+from planecal.campaign.recording.stage import write_recording
 from planecal.campaign.standing_base import StandingBase
+from planecal.errors import PlanecalError
+from planecal.models import Bench
 
 
 def _summary(path: Path) -> tuple[list[str], set[str]]:

@@ -6,11 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from calib.pool import KEYS
-from models import Bench, Table
-from planecal.candidates import ACCEPTED, REJECTIONS, CandidatesConfig, generate_pool
-from planecal.candidates.verify import CLEARANCE_TOLERANCE_M, CONTACT_TOLERANCE, verify_pool
+from planecal.calib.design.pool import KEYS
+from planecal.models import Bench, Table
 from planecal.scenario import load_scenario
+from planecal.sim.candidates import ACCEPTED, REJECTIONS, CandidatesConfig, generate_pool
+from planecal.sim.candidates.verify import CLEARANCE_TOLERANCE_M, CONTACT_TOLERANCE, verify_pool
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper.toml"
 TEST_PER_CHAIN = 180

@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-import models
+from planecal import models
 from planecal.cli import main
 
 

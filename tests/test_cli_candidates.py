@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from calib.pool import KEYS, load_pool
+from planecal.calib.design.pool import KEYS, load_pool
 from planecal.cli import main
 
 TINY = """name = "tiny"

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from models import Bench, half_sitting
-from models.talos import half_sitting_base_pose
-from planecal.candidates.collision import (
+from planecal.models import Bench, half_sitting
+from planecal.models.talos import half_sitting_base_pose
+from planecal.sim.candidates.collision import (
     CollisionScene,
     finger_name,
     finger_segments_in_tool,
 )
-from planecal.candidates.posture_ik import PostureIK
+from planecal.sim.candidates.posture_ik import PostureIK
 
 BENCH = Bench()
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from _select_pool import info_from_factors, pool_information
 
-from calib.detmax import _Design, detmax, detmax_run
-from models.exceptions import PlanecalError
+from planecal.calib.design.detmax import _Design, detmax, detmax_run
+from planecal.errors import PlanecalError
 
 
 def test_rank3_updates_match_a_fresh_factorisation():

@@ -6,9 +6,9 @@ import scipy.optimize as so
 from _select_pool import info_from_factors as _info_from
 from _select_pool import pool_information
 
-from calib.detmax import detmax
-from calib.doptimal import certificate, d_optimal_weights, optimal_step
-from calib.iroc import iroc
+from planecal.calib.design.detmax import detmax
+from planecal.calib.design.doptimal import certificate, d_optimal_weights, optimal_step
+from planecal.calib.design.iroc import iroc
 
 
 def test_known_optimum_puts_half_the_weight_on_each_orthogonal_block():

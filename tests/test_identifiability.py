@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import calib
+from planecal import calib
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import calib
+from planecal import calib
 from planecal.campaign.identification_stage import LM, MAP_FALLBACK, estimate
 
 NOISE = calib.NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.01)))

@@ -7,10 +7,9 @@ import pinocchio as pin
 import pytest
 from scipy import stats
 
-import calib
-import models
-from calib.identify import estimator_covariance
-from models import PlanecalError
+from planecal import calib, models
+from planecal.calib.estimation.identify import estimator_covariance
+from planecal.models import PlanecalError
 
 NOISE = calib.NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.05)))
 

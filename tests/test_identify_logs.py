@@ -9,14 +9,14 @@ import pinocchio as pin
 import pytest
 from conftest import write_talos_log
 
-from calib import ErrorSigmas, GeometricErrors, contact_postures
-from calib.crossval import NOISE_GRID, cross_validate, noise_candidates, select_by_cv
-from calib.estimators import Method
-from calib.kinematics import ChainModel
-from calib.log_calibration import LogCalibration, calibrate
-from calib.logs import read_chain_postures
-from models import Bench, get_chain
+from planecal.calib import ErrorSigmas, GeometricErrors, contact_postures
+from planecal.calib.estimation.estimators import Method
+from planecal.calib.logs.crossval import NOISE_GRID, cross_validate, noise_candidates, select_by_cv
+from planecal.calib.logs.joint_log import read_chain_postures
+from planecal.calib.logs.log_calibration import LogCalibration, calibrate
+from planecal.calib.model.kinematics import ChainModel
 from planecal.cli import main
+from planecal.models import Bench, get_chain
 
 COMPONENTS = ("z_mm", "roll_deg", "pitch_deg")
 
@@ -70,7 +70,7 @@ def test_written_urdf_reproduces_the_calibrated_contact_frames(synthetic_logs, t
     train, _, Q_held = synthetic_logs
     cal: LogCalibration = calibrate(read_chain_postures([train], ("left",)),
                                     Method("map", noise="contact", noise_sigma=0.002))
-    from calib.urdf import write_urdf
+    from planecal.models.urdf import write_urdf
 
     path = write_urdf(tmp_path / "c.urdf", cal.result.errors, contact_in_tool=cal.contact_in_tool)
     theta = cal.x[cal.model.space.chain_columns("left")]

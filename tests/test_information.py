@@ -4,9 +4,14 @@ import numpy as np
 import pytest
 from _select_pool import pool_information, small_pool
 
-from calib.information import candidate_information, check_identifiable, missing_directions, o1
-from calib.noise import NoiseModel
-from models.exceptions import PlanecalError
+from planecal.calib.design.information import (
+    candidate_information,
+    check_identifiable,
+    missing_directions,
+    o1,
+)
+from planecal.calib.model.noise import NoiseModel
+from planecal.errors import PlanecalError
 from planecal.selection import model_and_base
 
 

@@ -6,9 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import calib
-import models
-from calib.lie import inverse, tilt_error, z_roll_pitch
+from planecal import calib, models
+from planecal.models.lie import inverse, tilt_error, z_roll_pitch
 from tests.conftest import random_chain_postures
 
 SIDES = ("left", "right")

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import calib
-from calib.parameters import ParameterSpace, chain_parameter_names
-from models import InvalidName, PlanecalError, get_chain
+from planecal import calib
+from planecal.models import InvalidName, PlanecalError, get_chain
+from planecal.models.parameters import ParameterSpace, chain_parameter_names
 
 
 def test_each_chain_has_the_papers_parameter_count():

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib import contact_postures
-from calib.kinematics import ChainModel
-from calib.lie import rot_x, rot_y, transform
-from calib.plane_fit import fit_plane
-from models import Bench
+from planecal.calib import contact_postures
+from planecal.calib.logs.plane_fit import fit_plane
+from planecal.calib.model.kinematics import ChainModel
+from planecal.models import Bench
+from planecal.models.lie import rot_x, rot_y, transform
 
 
 @pytest.fixture(scope="module")

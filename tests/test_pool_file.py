@@ -6,9 +6,9 @@ import os
 import numpy as np
 import pytest
 
-from calib.pool import KEYS, Pool, load_pool, save_pool
-from models import get_chain, load_pinocchio_model
-from models.exceptions import PlanecalError
+from planecal.calib.design.pool import KEYS, Pool, load_pool, save_pool
+from planecal.errors import PlanecalError
+from planecal.models import get_chain, load_pinocchio_model
 
 NAMES = np.array(list(load_pinocchio_model().names)[1:])
 

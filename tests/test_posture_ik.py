@@ -4,11 +4,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from models import Bench, get_chain
-from models.statics import arm_torque_ratio
-from planecal.candidates.collision import free_flyer_model
-from planecal.candidates.posture_ik import IKSettings, PostureIK
-from planecal.candidates.support import support_polygon
+from planecal.models import Bench, get_chain
+from planecal.models.statics import arm_torque_ratio
+from planecal.sim.candidates.collision import free_flyer_model
+from planecal.sim.candidates.posture_ik import IKSettings, PostureIK
+from planecal.sim.candidates.support import support_polygon
 
 BENCH = Bench()
 TARGETS = np.array([[-0.15, 0.1], [0.0, 0.35], [0.15, -0.1]])
@@ -113,7 +113,7 @@ def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_l
 def test_compiled_solver_gives_the_same_iterates_as_the_sx_virtual_machine(ik_left, monkeypatch):
     """The cached C build of the NLP and CasADi's own evaluation agree to the last bit (and the
     build is in use: it once failed to load and fell back to the SX VM unnoticed)."""
-    from planecal.candidates.jit import _compiler, is_compiled
+    from planecal.sim.candidates.jit import _compiler, is_compiled
 
     assert is_compiled(ik_left.solver) == (_compiler() is not None)
     monkeypatch.setenv("PLANECAL_JIT", "0")
@@ -131,9 +131,9 @@ def test_thigh_separation_term_is_zero_at_half_sitting_and_grows_as_a_thigh_cros
     """The soft term leaves thighs that keep their side alone and penalises an adducted hip."""
     import casadi as ca
 
-    from models import half_sitting, load_pinocchio_model
-    from planecal.candidates.soft_terms import thigh_penalty
-    from planecal.candidates.wholebody import WholeBodyKinematics
+    from planecal.models import half_sitting, load_pinocchio_model
+    from planecal.sim.candidates.soft_terms import thigh_penalty
+    from planecal.sim.candidates.wholebody import WholeBodyKinematics
 
     kin = WholeBodyKinematics(load_pinocchio_model())
     q = ca.SX.sym("q", kin.nq)
@@ -157,8 +157,8 @@ def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_to
     import casadi as ca
     import pinocchio as pin
 
-    from planecal.candidates.collision import CollisionScene
-    from planecal.candidates.soft_terms import SHOULDER_JOINTS
+    from planecal.sim.candidates.collision import CollisionScene
+    from planecal.sim.candidates.soft_terms import SHOULDER_JOINTS
 
     s = ik_left.settings
     scene = CollisionScene(BENCH)
@@ -202,7 +202,7 @@ def test_a_solve_left_upside_down_after_its_first_phase_is_stopped_and_others_go
     """Stopped solves have, by Pinocchio's FK, the contact z axis more than 120 deg off the
     plane normal after ``check_iteration`` iterations, and are no candidate (residual); solves
     that went on used more iterations than the first phase and include converged ones."""
-    from planecal.candidates.posture_ik import REVERSED_STATUS
+    from planecal.sim.candidates.posture_ik import REVERSED_STATUS
 
     s, P = ik_left.settings, BENCH.table.plane_in_world()
     rng = np.random.default_rng(21)

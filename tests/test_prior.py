@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from calib import (
+from planecal.calib import (
     ErrorSigmas,
     GeometricErrors,
     NoiseModel,
@@ -16,9 +16,9 @@ from calib import (
     encoder_readings,
     solve,
 )
-from calib.estimators import FLAT_PRIOR, manifold_regressor, resolved_base
-from calib.prior import GaussianPrior, all_parameters
-from models import PlanecalError
+from planecal.calib.estimation.estimators import FLAT_PRIOR, manifold_regressor, resolved_base
+from planecal.calib.estimation.prior import GaussianPrior, all_parameters
+from planecal.models import PlanecalError
 
 NOISE = NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.05)))
 

@@ -6,8 +6,8 @@ import numpy as np
 import pyarrow as pa
 from rerun.chunk import RrdReader
 
-import calib
-from planecal.recording import Recording
+from planecal import calib
+from planecal.campaign.recording.rerun_log import Recording
 
 
 def _entities(path):
@@ -36,7 +36,7 @@ def test_robot_meshes_postures_and_series_read_back(tmp_path):
 
 
 def test_deadband_holds_every_sample_within_tolerance_with_few_rows():
-    from planecal.recording import deadband
+    from planecal.campaign.recording.rerun_log import deadband
 
     rng = np.random.default_rng(0)
     for X in (np.cumsum(rng.normal(0, 1e-3, 3000)), np.cumsum(rng.normal(0, 1e-3, (3000, 4)), 0)):

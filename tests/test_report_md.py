@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from planecal.campaign.figures import FIGURES
-from planecal.campaign.markdown import MISSING
-from planecal.campaign.report_md import headline, write_report_md
-from planecal.campaign.report_sections import VALIDATION_ROWS, validation_section
+from planecal.campaign.report.figures import FIGURES
+from planecal.campaign.report.markdown import MISSING
+from planecal.campaign.report.report_md import headline, write_report_md
+from planecal.campaign.report.sections import VALIDATION_ROWS, validation_section
 
 _IMAGE = re.compile(r"!\[[^\]]*\]\(([^)]+)\)")
 

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from models.exceptions import PlanecalError
+from planecal.errors import PlanecalError
 from planecal.scenario import load_scenario
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper.toml"

@@ -2,9 +2,9 @@
 
 import pytest
 
-from calib.detmax import detmax
-from calib.information import candidate_information
-from calib.iroc import iroc
+from planecal.calib.design.detmax import detmax
+from planecal.calib.design.information import candidate_information
+from planecal.calib.design.iroc import iroc
 from planecal.pool_file import synthetic_pool
 from planecal.selection import model_and_base
 

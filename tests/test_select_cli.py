@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from _select_pool import small_pool
 
-from calib.doptimal import certificate
-from calib.information import o1_from_logdet
+from planecal.calib.design.doptimal import certificate
+from planecal.calib.design.information import o1_from_logdet
 from planecal.cli import main
 from planecal.pool_file import PoolPostures, read_pool, write_pool
 

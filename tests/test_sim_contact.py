@@ -7,10 +7,10 @@ import json
 import numpy as np
 import pytest
 
-import sim
-from calib import build_model
-from models import Bench
-from sim.contact_result import PHASES, REASONS
+from planecal import sim
+from planecal.calib import build_model
+from planecal.models import Bench
+from planecal.sim.control.contact_result import PHASES, REASONS
 
 
 @pytest.fixture(scope="module")

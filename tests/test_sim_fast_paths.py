@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models import CHAIN_NAMES
-from sim.geometry import inward_normals, polygon_margin_m
-from sim.scene import fingertip_name
-from sim.vec import norm
+from planecal.models import CHAIN_NAMES
+from planecal.sim.vec import norm
+from planecal.sim.world.geometry import inward_normals, polygon_margin_m
+from planecal.sim.world.scene import fingertip_name
 
 
 def test_vec_norm_has_the_bits_of_numpy_norm():

@@ -9,13 +9,14 @@ import pytest
 from _sim_state import chain_q, random_state
 from conftest import warnings_raised
 
-import sim
-from calib import GeometricErrors, build_model
-from calib.lie import inverse
-from models import Bench, get_chain
-from sim.ground_truth import body_pose, site_pose
-from sim.hip_flex import hip_flex_damping_nms_per_rad
-from sim.scene import _subtree
+from planecal import sim
+from planecal.calib import GeometricErrors, build_model
+from planecal.errors import PlanecalError
+from planecal.models import Bench, get_chain
+from planecal.models.lie import inverse
+from planecal.sim.world.ground_truth import body_pose, site_pose
+from planecal.sim.world.hip_flex import hip_flex_damping_nms_per_rad
+from planecal.sim.world.scene import _subtree
 
 K_NM_PER_RAD = sim.TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD
 FLEX = sim.SceneOptions(hip_flex_stiffness_nm_per_rad=K_NM_PER_RAD)
@@ -158,5 +159,5 @@ def test_hold_and_contact_still_work_and_show_the_unmodelled_error(flex_scene, t
                                  dict(hip_flex_axes=("z",)), dict(hip_flex_axes=("x", "x")),
                                  dict(hip_flex_axes=())])
 def test_bad_hip_flex_options_are_refused_with_one_line(bad):
-    with pytest.raises(sim.options.PlanecalError, match="hip_flex"):
+    with pytest.raises(PlanecalError, match="hip_flex"):
         sim.SceneOptions(**bad)

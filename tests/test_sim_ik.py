@@ -6,11 +6,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import sim
-from calib import build_model, perturbed_urdf
-from models import Bench, get_chain
-from sim.ik_types import Task
-from sim.whole_body_ik import contact_error
+from planecal import sim
+from planecal.calib import build_model, perturbed_urdf
+from planecal.errors import PlanecalError
+from planecal.models import Bench, get_chain
+from planecal.sim.ik.types import Task
+from planecal.sim.ik.whole_body_ik import contact_error
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +50,7 @@ def test_one_step_moves_the_hand_by_the_asked_twist_to_second_order(planner):
 def test_solve_reaches_a_table_target_with_soles_balance_and_limits_kept(planner):
     ik, r = planner, planner.robot
     P = Bench().table.plane_in_world()
-    T = P @ sim.play.transform(sim.play.rot_z(-1.3), [0.0, 0.25, 0.0])
+    T = P @ sim.control.play.transform(sim.control.play.rot_z(-1.3), [0.0, 0.25, 0.0])
     sol = ik.solve("left", T, _standing(ik))
     assert sol.converged
     assert sol.position_error_m < 1e-9 and sol.tilt_error_rad < 1e-9 and sol.foot_error_m < 1e-9
@@ -67,7 +68,8 @@ def test_a_target_out_of_reach_does_not_converge(planner):
 
 
 def test_planning_model_from_a_calibrated_urdf_uses_its_contact_frames(truth):
-    """A URDF written by `calib.perturbed_urdf` (here with the injected errors) gives a planning
+    """A URDF written by `planecal.calib.perturbed_urdf` (here with the injected errors) gives a
+    planning
     model whose sole -> contact transform is the calibration model's with those errors."""
     bench = Bench()
     urdf = perturbed_urdf(truth, {s: bench.contact_in_tool(s) for s in ("left", "right")})
@@ -81,7 +83,7 @@ def test_planning_model_from_a_calibrated_urdf_uses_its_contact_frames(truth):
 
 
 def test_bad_urdf_input_is_one_line():
-    with pytest.raises(sim.options.PlanecalError, match="does not exist"):
+    with pytest.raises(PlanecalError, match="does not exist"):
         sim.PlanningModel("/nonexistent/talos.urdf")
 
 
@@ -91,6 +93,6 @@ def test_random_targets_are_seeded_on_the_hand_side_of_the_table():
     assert a == sim.random_targets(b, "right", 30, 4)
     y = np.array([t.y_m for t in a])
     assert np.all(y <= 0) and np.all(np.abs(y) < b.table.size_xy_m[1] / 2)
-    with pytest.raises(sim.options.PlanecalError):
+    with pytest.raises(PlanecalError):
         sim.random_targets(b, "left", 0, 0)
     assert get_chain("left").side == "left"

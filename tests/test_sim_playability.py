@@ -8,10 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import sim
-import sim.hold
-import sim.monitor
-from sim.stance import counterweight
+from planecal import sim
+from planecal.sim.robot.stance import counterweight
 
 LEANING_TARGET = sim.TableTarget(0.2, 0.1, -1.4)
 """A far table point: the robot leans forward to reach it (torso at 70 % of its effort)."""
@@ -51,20 +49,20 @@ def test_a_hold_commands_no_jump_and_its_centre_of_pressure_moves_smoothly(robot
     """The settle holds the motion's last reference (not the unprojected goal), and the feet's
     centre of pressure never moves by more than 5 mm in one control tick."""
     cops, settled = [], []
-    check = sim.monitor.Monitor.check
+    check = sim.control.monitor.Monitor.check
 
     def tracing_check(self):
-        cops.append(sim.monitor.centre_of_pressure(self.scene, self._feet)[0])
+        cops.append(sim.control.monitor.centre_of_pressure(self.scene, self._feet)[0])
         check(self)
 
-    settle = sim.hold._settle
+    settle = sim.control.hold._settle
 
     def tracing_settle(episode, q, o):
         settled.append(np.array_equal(q, episode.robot.q_ref))
         settle(episode, q, o)
 
-    monkeypatch.setattr(sim.monitor.Monitor, "check", tracing_check)
-    monkeypatch.setattr(sim.hold, "_settle", tracing_settle)
+    monkeypatch.setattr(sim.control.monitor.Monitor, "check", tracing_check)
+    monkeypatch.setattr(sim.control.hold, "_settle", tracing_settle)
     robot.stand()
     held = sim.hold_posture(robot, leaning_goal, balance_arm=True)
     assert held.ok, held.detail

@@ -6,10 +6,11 @@ import mujoco
 import numpy as np
 import pytest
 
-import sim
-from models import get_chain
-from sim.ground_truth import sole_wrench
-from sim.monitor import centre_of_pressure
+from planecal import sim
+from planecal.errors import PlanecalError
+from planecal.models import get_chain
+from planecal.sim.control.monitor import centre_of_pressure
+from planecal.sim.world.ground_truth import sole_wrench
 
 
 def test_standing_settles_without_oscillation_and_the_welds_hold(robot):
@@ -46,7 +47,7 @@ def test_closure_tracking_stops_the_legs_fighting_the_floor(scene):
 def test_standing_centre_of_pressure_is_inside_the_feet(robot):
     robot.stand()
     cop, fz = centre_of_pressure(robot.scene)
-    margin = sim.geometry.polygon_margin_m(robot.support_polygon(), cop)
+    margin = sim.world.geometry.polygon_margin_m(robot.support_polygon(), cop)
     assert margin > 0.03
     m = robot.scene.model
     assert fz == pytest.approx(m.body_subtreemass[m.body("base_link").id] * 9.81, rel=0.01)
@@ -120,7 +121,7 @@ def test_stock_gripper_reaches_below_the_fingertips_so_it_does_not_collide(scene
 
 def test_calibration_tool_rods_clear_the_plane(scene):
     """The rods that hold the spheres stay above the contact plane (they are half as thick)."""
-    from sim.truth import true_contact_in_tool
+    from planecal.sim.world.truth import true_contact_in_tool
 
     T = true_contact_in_tool(scene.bench, scene.truth, "left")
     mesh = sim.calibration_tool_mesh(scene.bench, T)
@@ -144,7 +145,7 @@ def test_table_collision_can_be_switched_off(scene):
 
 
 def test_bad_scene_options_are_refused_with_one_line():
-    with pytest.raises(sim.options.PlanecalError, match="timestep_s"):
+    with pytest.raises(PlanecalError, match="timestep_s"):
         sim.SceneOptions(timestep_s=1.0)
-    with pytest.raises(sim.options.PlanecalError, match="weld_solref_s"):
+    with pytest.raises(PlanecalError, match="weld_solref_s"):
         sim.SceneOptions(weld_solref_s=0.001)

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from _sim_state import chain_q, random_state
 
-from calib import build_model
-from calib.lie import inverse
-from models import Bench, get_chain
-from sim.ground_truth import body_pose, contact_in_plane, site_pose
+from planecal.calib import build_model
+from planecal.models import Bench, get_chain
+from planecal.models.lie import inverse
+from planecal.sim.world.ground_truth import body_pose, contact_in_plane, site_pose
 
 
 @pytest.fixture(scope="module")

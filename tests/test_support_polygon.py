@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from models import Bench
-from planecal.candidates.collision import convex_geometry
-from planecal.candidates.support import footprint_in_sole, support_polygon
+from planecal.models import Bench
+from planecal.sim.candidates.collision import convex_geometry
+from planecal.sim.candidates.support import footprint_in_sole, support_polygon
 
 
 @pytest.fixture(scope="module")

@@ -12,9 +12,9 @@ def run_campaign(scenario: Scenario, out: str | Path, seed: int | None = None,
                  resume: bool = False, progress: Progress | None = None) -> dict:
     """Run (or resume) a campaign in ``out``, then write report.md with its figures and (if
     the scenario's ``[recording]`` is enabled) recording.rrd; returns report.json's content."""
-    from planecal.campaign.recording_stage import write_recording
-    from planecal.campaign.report import build_report
-    from planecal.campaign.report_md import write_report_md
+    from planecal.campaign.recording.stage import write_recording
+    from planecal.campaign.report.report_json import build_report
+    from planecal.campaign.report.report_md import write_report_md
     from planecal.campaign.workdir import WorkDir
 
     c = Campaign(scenario, out, seed, resume, progress)

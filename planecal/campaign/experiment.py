@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from calib.pool import Pool
+from planecal.calib.design.pool import Pool
 from planecal.campaign.workdir import WorkDir
 
 
@@ -41,7 +41,7 @@ def play_ranked(robot, pool: Pool, ranked: dict[str, list[int]], wanted: dict[st
     the next-ranked candidate, as an experimenter would, up to ``max_attempts_factor`` times the
     wanted number of attempts. Returns every attempt's summary (reused when resumed).
     """
-    import sim
+    from planecal import sim
 
     out = []
     for side, rows in ranked.items():

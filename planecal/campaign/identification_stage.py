@@ -11,7 +11,7 @@ converge, the data leave a direction nearly flat and LM crawls along it (measure
 campaign, 27 contacts per chain: the cost fell by 0.02 in 100 iterations while a base parameter
 moved 0.1 m and the unseen-posture error of the left chain grew from 0.3 to 19 mm). The
 estimate is then the MAP one, with the error model's prior on the base parameters
-(`calib.GaussianPrior.from_error_sigmas`), and the report says so.
+(`planecal.calib.GaussianPrior.from_error_sigmas`), and the report says so.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import stats
 
-from calib import (
+from planecal.calib import (
     BaseParameters,
     CalibrationResult,
     ErrorSigmas,

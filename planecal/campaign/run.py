@@ -15,9 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from calib import ErrorSigmas, GeometricErrors, analyse, build_model, write_urdf
-from calib.roundtrip import truth_in_base
-from models import CHAIN_NAMES
+from planecal.calib import ErrorSigmas, GeometricErrors, analyse, build_model, write_urdf
+from planecal.calib.estimation.roundtrip import truth_in_base
 from planecal.campaign.experiment import play_ranked, summarise
 from planecal.campaign.identification_stage import identify_contacts
 from planecal.campaign.selection_stage import select_chain
@@ -28,6 +27,7 @@ from planecal.campaign.validation import (
     unseen_rows,
 )
 from planecal.campaign.workdir import WorkDir, fingerprint
+from planecal.models import CHAIN_NAMES
 from planecal.scenario import Scenario
 
 Progress = Callable[[str, int | None], Callable[[str], None]]
@@ -112,7 +112,7 @@ class Campaign:
         return {"errors": truth.to_json_dict()}
 
     def pool_stage(self) -> dict:
-        from planecal.candidates import build_pool
+        from planecal.sim.candidates import build_pool
 
         tick = self.progress("candidates", None)
         _, stats = build_pool(self.sc.candidates, self.work.path("pool"), self.bench,
@@ -147,7 +147,7 @@ class Campaign:
         return out
 
     def experiment_stage(self, selection: dict) -> dict:
-        from calib.pool import load_pool
+        from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
         ranked = {s: selection[s]["ranked_rows"] for s in selection}
@@ -193,7 +193,7 @@ class Campaign:
         }
 
     def validation_stage(self) -> dict:
-        from calib.pool import load_pool
+        from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
         played = {}
@@ -220,7 +220,7 @@ class Campaign:
         return {"nominal": GeometricErrors.zero(), "calibrated": ident, "truth": self.truth()}
 
     def _robot(self, truth: GeometricErrors):
-        import sim
+        from planecal import sim
 
         e = self.sc.experiment
         enc = sim.EncoderOptions(sigma_rad=float(np.deg2rad(e.encoder_sigma_deg)),
@@ -249,7 +249,7 @@ class Campaign:
 def _samples_averaged() -> int:
     """Encoder samples the controller averages into one recorded posture: its noise is
     sqrt(n) smaller than one sample's."""
-    import sim
+    from planecal import sim
 
     o = sim.ContactOptions()
     return max(1, int(round(o.record_window_s / o.control_period_s)))

@@ -34,7 +34,7 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig,
     k = choose_k(sel, config)
     detmax = None
     if config.detmax_restarts > 0:
-        from calib.detmax import detmax as run_detmax
+        from planecal.calib.design.detmax import detmax as run_detmax
 
         detmax = run_detmax(sel.info, k, restarts=config.detmax_restarts, seed=seed)
         sel = ModelSelection(sel.name, sel.pool_idx, sel.info, sel.iroc, detmax)

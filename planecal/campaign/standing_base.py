@@ -14,9 +14,9 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from models import get_chain
-from models.exceptions import InvalidName
-from models.talos import load_pinocchio_model
+from planecal.errors import InvalidName
+from planecal.models import get_chain
+from planecal.models.talos import load_pinocchio_model
 
 
 class StandingBase:

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from calib.lie import tilt_error
-from models import get_chain
+from planecal.models import get_chain
+from planecal.models.lie import tilt_error
 
 PLAN_TOLERANCE = (1e-7, 1e-7)
 """|z| [m] and |roll|, |pitch| [rad] of the model's contact frame at which a plan is done."""
@@ -62,7 +62,7 @@ def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.nd
         (the best-tracking PoseMeasurement, or a failed one, or None when planning failed;
         planning detail; holds; its max chain-joint error [rad])
     """
-    import sim
+    from planecal import sim
 
     names = get_chain(side).joints
     q, detail = plan_with_chain(robot, chain_model, side, q_nom, theta)

@@ -23,8 +23,8 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from calib import GeometricErrors, PlaneContactModel, build_model, random_postures
-from calib.residuals import COMPONENTS, to_display_units
+from planecal.calib import GeometricErrors, PlaneContactModel, build_model, random_postures
+from planecal.calib.estimation.residuals import COMPONENTS, to_display_units
 from planecal.campaign.experiment import contact_seed, goal_of, stand_seeded, stored
 from planecal.campaign.tracking import TRACKING_LIMIT_RAD, hold_tracking
 from planecal.campaign.workdir import WorkDir

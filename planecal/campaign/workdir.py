@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from calib.atomic import atomic_savez, atomic_write_text
-from models.exceptions import PlanecalError
+from planecal.atomic import atomic_savez, atomic_write_text
+from planecal.errors import PlanecalError
 
 
 def to_jsonable(o):

@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from models import CHAIN_NAMES
-from models.exceptions import PlanecalError
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES
 
 REAL_LOGS_ENV = "PLANECAL_REAL_LOGS"
 """Environment variable that overrides where the real TALOS logs are."""

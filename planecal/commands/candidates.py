@@ -28,8 +28,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from planecal.candidates import build_pool
     from planecal.scenario import load_scenario
+    from planecal.sim.candidates import build_pool
 
     scenario = load_scenario(args.scenario)
     cfg = scenario.candidates

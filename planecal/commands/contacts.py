@@ -8,7 +8,7 @@ import sys
 import time
 from pathlib import Path
 
-from calib.atomic import atomic_savez
+from planecal.atomic import atomic_savez
 from planecal.commands._common import dumps, positive_int, print_json
 
 
@@ -36,9 +36,9 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    import sim
-    from calib import GeometricErrors
-    from calib.urdf import atomic_write_text
+    from planecal import sim
+    from planecal.calib import GeometricErrors
+    from planecal.models.urdf import atomic_write_text
 
     t0 = time.perf_counter()
     truth = GeometricErrors.sample(args.error_seed)

@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from calib.identifiability import report
+    from planecal.calib.model.identifiability import report
 
     rep = report(n_per_chain=args.postures, seed=args.seed)
     if args.json:

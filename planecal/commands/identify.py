@@ -7,8 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from models.exceptions import PlanecalError
 from planecal.commands._common import chains_arg, positive_int, print_json
+from planecal.errors import PlanecalError
 
 _COMPONENTS = ("z_mm", "roll_deg", "pitch_deg")
 

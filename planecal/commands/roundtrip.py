@@ -40,8 +40,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from calib.noise import NoiseModel
-    from calib.roundtrip import round_trip
+    from planecal.calib.estimation.roundtrip import round_trip
+    from planecal.calib.model.noise import NoiseModel
 
     rt = round_trip(seed=args.seed, n_train=args.train, n_validation=args.validation,
                     noise=NoiseModel(encoder_sigma_rad=float(np.deg2rad(args.noise_deg))),
@@ -72,9 +72,9 @@ def run(args) -> int:
 
 
 def _write_outputs(out: Path, rt, d: dict, chains) -> None:
-    from calib.atomic import atomic_write_text
-    from calib.urdf import write_urdf
-    from models import Bench
+    from planecal.atomic import atomic_write_text
+    from planecal.models import Bench
+    from planecal.models.urdf import write_urdf
 
     contact = {s: Bench().contact_in_tool(s) for s in chains}
     write_urdf(out / "nominal.urdf", None, contact, robot_name="talos_nominal")

@@ -58,7 +58,7 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
-    from models.exceptions import PlanecalError
+    from planecal.errors import PlanecalError
     from planecal.pool_file import read_pool
     from planecal.selection import SelectionOptions, model_names, save_info, select_model
 

@@ -18,9 +18,9 @@ def contact_series_figure(path: str | Path, series: dict[str, np.ndarray],
     """Force, moment and normal distance of one contact over time, phases shaded.
 
     Args:
-        series: `sim.TimeSeries.as_arrays()` (t_s, phase, force_n, moment_nm,
+        series: `planecal.sim.TimeSeries.as_arrays()` (t_s, phase, force_n, moment_nm,
             normal_distance_m, true_force_n, n_touching, ...).
-        phases: names of the phase indices (`sim.PHASES`).
+        phases: names of the phase indices (`planecal.sim.PHASES`).
     """
     t = np.asarray(series["t_s"])
     phase = np.asarray(series["phase"])

@@ -16,7 +16,8 @@ from scipy import stats
 from planecal.plots.figure_file import figure_legend, plt, save_figure
 
 COMPONENT_LABELS = ("z [mm]", "roll [deg]", "pitch [deg]")
-"""Axis labels of the three plane-contact components, in `calib.residuals.COMPONENTS` order."""
+"""Axis labels of the three plane-contact components, in
+`planecal.calib.estimation.residuals.COMPONENTS` order."""
 _TRANSLATION_SUFFIXES = (".px", ".py", ".pz", ".z")
 
 

@@ -1,0 +1,158 @@
+"""The candidate posture pool file: one npz (no pickles) holding both chains' candidates.
+
+Written by the candidate generator (`planecal.sim.candidates`), read by selection and
+identification,
+which need nothing of the generator: this module is numpy only. Rows are candidates; every array
+is numeric or a fixed-width unicode string, so ``numpy.load(..., allow_pickle=False)`` reads it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import NamedTuple
+
+import numpy as np
+
+from planecal.atomic import atomic_file
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES, get_chain
+
+POOL_FORMAT_VERSION = 1
+
+
+class ChainPostures(NamedTuple):
+    """The candidates of one chain in chain joint order."""
+
+    q: np.ndarray
+    """(N_side, 15) joint angles [rad], foot -> hand (`planecal.models.Chain.joints`)."""
+    rows: np.ndarray
+    """(N_side,) row of each posture in the pool."""
+
+
+@dataclass(frozen=True)
+class Pool:
+    """Candidate postures: the standing robot with one hand's contact frame on the table.
+
+    Attributes:
+        joint_names: (J,) the model's revolute joints in Pinocchio order (the columns of q).
+        q: (N, J) joint angles [rad].
+        base_pose: (N, 7) base_link in the world: xyz [m] + quaternion xyzw.
+        chain: (N,) "left" or "right": whose hand touches the table.
+        target: (N,) index into ``targets``.
+        targets: (T, 2) target contact points [m] in the table-plane frame.
+        target_chain: (T,) the chain each target belongs to.
+        contact_offset: (N, 7) the contact frame in ``wrist_<side>_ft_tool_link`` (xyz + xyzw).
+        plane: (4,) table height [m] and unit normal in the world.
+        ik_residual: (N,) largest IK equality violation [m, rad].
+        com_margin_m: (N,) distance of the CoM projection inside the support polygon [m].
+        clearance_m: (N,) smallest distance between bodies (fingertips-table excluded) [m].
+        yaw_rad: (N,) yaw of the contact frame about the plane normal [rad].
+        attempt: (N,) the attempt index that produced each candidate (with the seed, chain and
+            target, it reproduces it).
+    """
+
+    joint_names: np.ndarray
+    q: np.ndarray
+    base_pose: np.ndarray
+    chain: np.ndarray
+    target: np.ndarray
+    targets: np.ndarray
+    target_chain: np.ndarray
+    contact_offset: np.ndarray
+    plane: np.ndarray
+    ik_residual: np.ndarray
+    com_margin_m: np.ndarray
+    clearance_m: np.ndarray
+    yaw_rad: np.ndarray
+    attempt: np.ndarray
+
+    def __post_init__(self):
+        _validate(self, "pool")
+
+    def __len__(self) -> int:
+        return int(self.q.shape[0])
+
+    def rows_of(self, side: str) -> np.ndarray:
+        """Row indices of the candidates of one chain."""
+        get_chain(side)
+        return np.flatnonzero(self.chain == side)
+
+    def chain_postures(self) -> dict[str, ChainPostures]:
+        """Each chain's candidates in chain joint order (chains without candidates left out)."""
+        col = {n: i for i, n in enumerate(self.joint_names.tolist())}
+        out = {}
+        for side in CHAIN_NAMES:
+            rows = self.rows_of(side)
+            if rows.size:
+                cols = [col[j] for j in get_chain(side).joints]
+                out[side] = ChainPostures(self.q[np.ix_(rows, cols)], rows)
+        return out
+
+
+_PER_ROW = {"q": None, "base_pose": 7, "chain": 0, "target": 0, "contact_offset": 7,
+            "ik_residual": 0, "com_margin_m": 0, "clearance_m": 0, "yaw_rad": 0, "attempt": 0}
+KEYS = tuple(f.name for f in fields(Pool))
+
+
+def _validate(pool: Pool, where: str) -> None:
+    names = pool.joint_names
+    if names.ndim != 1 or names.dtype.kind != "U":
+        raise PlanecalError(f"{where}: joint_names must be a (J,) string array; got "
+                            f"{names.dtype} {names.shape}")
+    n = pool.q.shape[0] if pool.q.ndim == 2 else -1
+    for key, width in _PER_ROW.items():
+        a = getattr(pool, key)
+        want = (n, len(names)) if key == "q" else ((n,) if width == 0 else (n, width))
+        if a.shape != want:
+            raise PlanecalError(f"{where}: {key} must have shape {want}; got {a.shape}")
+    n_t = pool.targets.shape[0]
+    for key, want in (("targets", (n_t, 2)), ("target_chain", (n_t,)), ("plane", (4,))):
+        if getattr(pool, key).shape != want:
+            raise PlanecalError(f"{where}: {key} must have shape {want}; got "
+                                f"{getattr(pool, key).shape}")
+    for key in ("chain", "target_chain"):
+        bad = sorted(set(getattr(pool, key).tolist()) - set(CHAIN_NAMES))
+        if bad:
+            raise PlanecalError(f"{where}: {key} holds {bad[0]!r}; valid: {', '.join(CHAIN_NAMES)}")
+    if pool.target.dtype.kind not in "iu" or (n and (pool.target.min() < 0
+                                                      or pool.target.max() >= n_t)):
+        raise PlanecalError(f"{where}: target must be integer indices in [0, {n_t})")
+    if n and np.any(pool.target_chain[pool.target] != pool.chain):
+        raise PlanecalError(f"{where}: a candidate's chain differs from its target's chain")
+    for key in ("q", "base_pose", "contact_offset", "plane"):
+        if not np.all(np.isfinite(getattr(pool, key))):
+            raise PlanecalError(f"{where}: {key} has non-finite values")
+
+
+def save_pool(path: str | Path, pool: Pool) -> Path:
+    """Write ``pool`` to ``path`` atomically."""
+    with atomic_file(path) as f:
+        np.savez(f, format_version=np.array(POOL_FORMAT_VERSION),
+                 **{k: getattr(pool, k) for k in KEYS})
+    return Path(path)
+
+
+def load_pool(path: str | Path) -> Pool:
+    """Read and validate a pool file (missing key, wrong shape -> PlanecalError naming it)."""
+    path = Path(path)
+    if not path.is_file():
+        raise PlanecalError(f"pool file {path} does not exist")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (OSError, ValueError) as e:
+        raise PlanecalError(f"pool file {path} is not a readable npz without pickles: "
+                            f"{e}") from None
+    missing = [k for k in KEYS if k not in arrays]
+    if missing:
+        raise PlanecalError(f"pool file {path} has no {missing[0]!r} array; a pool holds: "
+                            + ", ".join(KEYS))
+    version = int(arrays.get("format_version", POOL_FORMAT_VERSION))
+    if version != POOL_FORMAT_VERSION:
+        raise PlanecalError(f"pool file {path} has format version {version}; this planecal "
+                            f"reads version {POOL_FORMAT_VERSION}")
+    try:
+        return Pool(**{k: arrays[k] for k in KEYS})
+    except PlanecalError as e:
+        raise PlanecalError(f"pool file {path}: {str(e).split(': ', 1)[1]}") from None

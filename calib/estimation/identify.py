@@ -1,0 +1,273 @@
+"""Levenberg-Marquardt identification of the base parameters from plane contacts.
+
+``build_identification_problem`` checks the data and fixes the weighting; ``solve`` runs LM on
+the base parameters with the analytic (CasADi) Jacobian and returns a `CalibrationResult` that
+certifies itself (covariance, condition number, residuals, convergence reason).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planecal.calib.estimation.lm import LMResult, levenberg_marquardt
+from planecal.calib.estimation.prior import GaussianPrior
+from planecal.calib.estimation.residuals import residual_stats
+from planecal.calib.model.identifiability import BaseParameters, analyse
+from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.plane_contact import PlaneContactModel, Postures
+from planecal.errors import PlanecalError
+from planecal.models.geometric_errors import GeometricErrors
+
+WEIGHTINGS = ("gls", "unweighted")
+
+
+@dataclass(frozen=True)
+class IdentificationProblem:
+    """Everything `solve` needs, validated.
+
+    Attributes:
+        model: the nominal plane-contact model.
+        base: base parameters to estimate.
+        postures: measured joint angles per chain [rad] (chain order).
+        noise: noise model of the measurements.
+        weighting: "gls" (inverse propagated covariance per posture) or "unweighted" (the
+            paper's plain sum of squares, metres and radians mixed).
+        prior: optional Gaussian prior on the base parameters (MAP); None: least squares.
+    """
+
+    model: PlaneContactModel
+    base: BaseParameters
+    postures: dict[str, np.ndarray]
+    noise: NoiseModel
+    weighting: str
+    prior: GaussianPrior | None = None
+
+    @property
+    def n_postures(self) -> int:
+        return sum(len(q) for q in self.postures.values())
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """Identified base parameters, with what it takes to trust them.
+
+    Attributes:
+        base: the base parameters (names, grouping matrix).
+        xb: estimates of the base parameters [m or rad].
+        covariance: (N_b, N_b) covariance of ``xb``.
+        errors: remapped URDF-level errors (dependent parameters set to 0, as the paper).
+        residuals_before, residuals_after: `residual_stats` per chain and "all".
+        condition_number: of the (weighted) base regressor at the solution.
+        iterations: LM iterations taken.
+        converged: whether a convergence test was met.
+        reason: which test stopped LM.
+        weighting: "gls" or "unweighted".
+        cost_history: 0.5 * weighted sum of squares after each iteration (first = start).
+        chi2_per_dof: weighted residual sum of squares / (rows - N_b) (~1 when the noise model
+            is right; only meaningful for "gls" with a known noise model).
+    """
+
+    base: BaseParameters
+    xb: np.ndarray
+    covariance: np.ndarray
+    errors: GeometricErrors
+    residuals_before: dict
+    residuals_after: dict
+    condition_number: float
+    iterations: int
+    converged: bool
+    reason: str
+    weighting: str
+    cost_history: list[float] = field(default_factory=list)
+    chi2_per_dof: float = float("nan")
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviations of ``xb`` [m or rad]."""
+        return np.sqrt(np.diag(self.covariance))
+
+    def nees(self, xb_true: np.ndarray) -> float:
+        """Normalised estimation error squared against known true base parameters."""
+        e = self.xb - np.asarray(xb_true, dtype=float)
+        return float(e @ np.linalg.solve(self.covariance, e))
+
+    def to_json_dict(self) -> dict:
+        return {
+            "n_base": self.base.n_base,
+            "weighting": self.weighting,
+            "iterations": self.iterations,
+            "converged": self.converged,
+            "reason": self.reason,
+            "condition_number": self.condition_number,
+            "chi2_per_dof": self.chi2_per_dof,
+            "residuals": {"before": self.residuals_before, "after": self.residuals_after},
+            "base_parameters": [
+                {"name": n, "expression": e, "value": float(v), "std": float(s)}
+                for n, e, v, s in zip(self.base.names, self.base.expressions(), self.xb, self.std)
+            ],
+            "errors": self.errors.to_json_dict(),
+        }
+
+
+def build_identification_problem(model: PlaneContactModel, postures: Postures,
+                                 noise: NoiseModel | None = None, weighting: str = "gls",
+                                 base: BaseParameters | None = None,
+                                 prior: GaussianPrior | None = None) -> IdentificationProblem:
+    """Validate the data and fix what to estimate.
+
+    Args:
+        model: nominal model of the chains measured.
+        postures: measured chain postures [rad], side -> (N, 15).
+        noise: encoder/contact noise; ``None`` means unknown (covariance from the residuals).
+        weighting: "gls" or "unweighted".
+        base: base parameters (default: from random in-limit postures of ``model``).
+        prior: Gaussian prior on ``base`` (`planecal.calib.estimation.prior`); needs "gls" with a
+        known noise.
+    """
+    if weighting not in WEIGHTINGS:
+        raise PlanecalError(f"unknown weighting {weighting!r}; valid: {', '.join(WEIGHTINGS)}")
+    postures = model.check_postures(postures)
+    base = base if base is not None else analyse(model)
+    if prior is not None:
+        return _with_prior(model, base, postures, noise, weighting, prior)
+    n = sum(len(q) for q in postures.values())
+    if 3 * n < base.n_base:
+        need = -(-base.n_base // 3)
+        raise PlanecalError(f"{n} postures give {3 * n} equations for {base.n_base} base "
+                            f"parameters; need at least {need} postures")
+    st = model.evaluate(postures)
+    missing = rank_deficiency(base.regressor(st.J_x))
+    if missing:
+        raise PlanecalError(
+            f"these {n} postures leave {len(missing)} base-parameter directions unidentified; "
+            f"they touch: {', '.join(base.names[i] for i in missing[:8])}")
+    return IdentificationProblem(model, base, postures, noise or NoiseModel(), weighting)
+
+
+def _with_prior(model, base, postures, noise, weighting, prior) -> IdentificationProblem:
+    """The MAP problem: the prior adds equations, so only the augmented system must be full
+    rank; weighing data against prior needs absolute noise."""
+    if weighting != "gls" or noise is None or not noise.is_known:
+        raise PlanecalError("a prior needs weighting 'gls' with a known noise model "
+                            "(encoder_sigma_rad or contact_sigma > 0) to weigh it against the data")
+    if prior.sigma.shape != (base.n_base,):
+        raise PlanecalError(f"the prior has {prior.sigma.size} standard deviations for "
+                            f"{base.n_base} base parameters")
+    # The prior fixes every direction it informs; the data must fix the flat ones.
+    flat = np.flatnonzero(prior.sqrt_information == 0)
+    Rb = base.regressor(model.evaluate(postures).J_x)
+    missing = rank_deficiency(Rb[:, flat]) if flat.size else []
+    if missing:
+        raise PlanecalError(
+            f"data and prior leave {len(missing)} directions undetermined (flat prior where the "
+            f"data say nothing); they touch: {', '.join(base.names[flat[i]] for i in missing[:8])}")
+    return IdentificationProblem(model, base, postures, noise, weighting, prior)
+
+
+def rank_deficiency(Rb: np.ndarray, tol: float = 1e-8) -> list[int]:
+    """Indices of the base parameters most involved in each missing direction of ``Rb``."""
+    _, s, Vt = np.linalg.svd(Rb, full_matrices=True)
+    s_all = np.zeros(Rb.shape[1])
+    s_all[: len(s)] = s
+    bad = np.flatnonzero(s_all < tol * max(s_all[0], 1e-300))
+    return sorted({int(np.argmax(np.abs(Vt[k]))) for k in bad})
+
+
+def solve(problem: IdentificationProblem, max_iterations: int = 100, xtol: float = 1e-10,
+          gtol: float = 1e-12, ftol: float = 1e-14,
+          callback: Callable[[int, float, np.ndarray], None] | None = None) -> CalibrationResult:
+    """Levenberg-Marquardt (Marquardt's diagonal scaling) on the base parameters.
+
+    With "gls" the weights are the inverse measurement covariances at the nominal model; once
+    converged they are recomputed at the estimate and LM runs on from there (one reweighting
+    pass), so estimate and covariance use the same weights.
+
+    Args:
+        problem: from `build_identification_problem`.
+        max_iterations: LM iterations at most (per pass).
+        xtol: stop when the step is below ``xtol * (|xb| + xtol)``.
+        gtol: stop when the scaled gradient's max is below this.
+        ftol: stop when a step lowers the cost by less than this fraction.
+        callback: called as ``callback(iteration, cost, xb)`` after each iteration.
+    """
+    model, base, postures = problem.model, problem.base, problem.postures
+    st0 = model.evaluate(postures)
+    tol = (xtol, gtol, ftol)
+    lm = _levenberg_marquardt(problem, _whitening(problem, st0.J_q), np.zeros(base.n_base),
+                              max_iterations, tol, callback)
+    if problem.weighting == "gls" and lm.converged:
+        again = _levenberg_marquardt(problem, _whitening(problem, lm.aux.J_q), lm.xb,
+                                     max_iterations, tol, callback, lm.iterations)
+        lm = again._replace(history=lm.history + again.history[1:])
+    cov, chi2 = estimator_covariance(problem, lm.xb)
+    sv = np.linalg.svd(lm.J, compute_uv=False)
+    return CalibrationResult(
+        base=base, xb=lm.xb, covariance=cov,
+        errors=GeometricErrors.from_vector(model.space, base.to_full(lm.xb)),
+        residuals_before=_per_chain_stats(st0), residuals_after=_per_chain_stats(lm.aux),
+        condition_number=float(sv[0] / sv[-1]), iterations=lm.iterations,
+        converged=lm.converged, reason=lm.reason, weighting=problem.weighting,
+        cost_history=lm.history, chi2_per_dof=chi2)
+
+
+def _levenberg_marquardt(problem, whiten, xb, max_iterations, tol, callback, it0=0) -> LMResult:
+    """LM on the whitened (and, with a prior, augmented) residuals of ``problem``."""
+    model, base, postures = problem.model, problem.base, problem.postures
+    L = None if problem.prior is None else problem.prior.sqrt_information
+
+    def residual(xb):
+        st = model.evaluate(postures, base.to_full(xb))
+        r = np.einsum("mij,mj->mi", whiten, st.y).ravel()
+        Jb = base.regressor(st.J_x).reshape(-1, 3, base.n_base)
+        J = np.einsum("mij,mjk->mik", whiten, Jb).reshape(-1, base.n_base)
+        if L is not None:  # MAP: the prior's rows below the data's
+            r, J = np.concatenate([r, L * xb]), np.vstack([J, np.diag(L)])
+        return r, J, st
+
+    return levenberg_marquardt(residual, xb, max_iterations, *tol, callback=callback, it0=it0)
+
+
+def _whitening(problem: IdentificationProblem, J_q: np.ndarray) -> np.ndarray:
+    """(M, 3, 3) matrices L_i^-1 with L_i L_i^T = Sigma_i (identity when unweighted)."""
+    M = J_q.shape[0]
+    if problem.weighting == "unweighted":
+        return np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
+    noise = problem.noise if problem.noise.is_known else NoiseModel(encoder_sigma_rad=1.0)
+    return np.linalg.inv(np.linalg.cholesky(noise.covariances(J_q)))
+
+
+def estimator_covariance(problem: IdentificationProblem, xb: np.ndarray) -> tuple[np.ndarray,
+                                                                                   float]:
+    """Covariance of the estimator of ``problem`` linearised at ``xb``, and chi2 per dof.
+
+    GLS with a known noise model: ``(J^T Sigma^-1 J)^-1``. Unweighted with a known noise model:
+    the sandwich ``(J^T J)^-1 J^T Sigma J (J^T J)^-1``. Unknown noise: the residual variance
+    scales the unweighted (or relative-weight) form. chi2 per dof is NaN where it means nothing.
+    """
+    model, base = problem.model, problem.base
+    st = model.evaluate(problem.postures, base.to_full(xb))
+    W = _whitening(problem, st.J_q)
+    Jb = base.regressor(st.J_x).reshape(-1, 3, base.n_base)
+    J = np.einsum("mij,mjk->mik", W, Jb).reshape(-1, base.n_base)
+    r = np.einsum("mij,mj->mi", W, st.y).ravel()
+    dof = max(J.shape[0] - J.shape[1], 1)
+    chi2 = float(r @ r) / dof
+    JtJ = J.T @ J
+    if problem.prior is not None:  # posterior covariance of the MAP estimate
+        JtJ = JtJ + np.diag(problem.prior.sqrt_information ** 2)
+    JtJ_inv = np.linalg.inv(JtJ)
+    if problem.weighting == "gls":
+        return (JtJ_inv if problem.noise.is_known else chi2 * JtJ_inv), chi2
+    if problem.noise.is_known:
+        meat = np.einsum("mia,mij,mjb->ab", Jb, problem.noise.covariances(st.J_q), Jb)
+        return JtJ_inv @ meat @ JtJ_inv, float("nan")
+    return chi2 * JtJ_inv, float("nan")
+
+
+def _per_chain_stats(st) -> dict:
+    out = {side: residual_stats(st.y[st.side == side]) for side in dict.fromkeys(st.side)}
+    out["all"] = residual_stats(st.y)
+    return out

@@ -1,0 +1,94 @@
+"""Synthetic identification round trip: inject errors, make ideal contacts, identify, compare.
+
+No physics: contacts are exact solutions of the true model (`planecal.calib.model.synthetic`),
+encoders add
+noise. It checks the calibration mathematics against a known truth, the way the paper's method
+would behave with perfect contacts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planecal.calib.estimation.identify import (
+    CalibrationResult,
+    build_identification_problem,
+    solve,
+)
+from planecal.calib.estimation.residuals import residual_stats
+from planecal.calib.model.identifiability import BaseParameters, analyse
+from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.plane_contact import PlaneContactModel, build_model
+from planecal.calib.model.synthetic import contact_postures, encoder_readings
+from planecal.models import CHAIN_NAMES, Bench
+from planecal.models.geometric_errors import ErrorSigmas, GeometricErrors
+
+
+@dataclass(frozen=True)
+class RoundTrip:
+    """Outcome of one synthetic round trip."""
+
+    truth: GeometricErrors
+    xb_true: np.ndarray
+    result: CalibrationResult
+    validation_before: dict
+    validation_after: dict
+    nees: float
+
+    def to_json_dict(self) -> dict:
+        err = self.result.xb - self.xb_true
+        return {
+            "n_base": self.result.base.n_base,
+            "identification": {k: v for k, v in self.result.to_json_dict().items()
+                               if k not in ("base_parameters", "errors")},
+            "validation": {"before": self.validation_before, "after": self.validation_after},
+            "recovery": {"nees": self.nees, "dof": self.result.base.n_base,
+                         "max_abs_error_over_std": float(np.max(np.abs(err) / self.result.std))},
+        }
+
+
+def truth_in_base(model: PlaneContactModel, base: BaseParameters, truth: GeometricErrors,
+                  n_per_chain: int = 200, seed: int = 12345) -> np.ndarray:
+    """Base parameters that best represent ``truth``: fitted to many exact true contacts.
+
+    The remap keeps only independent parameters, so a full error vector is represented exactly
+    only to first order (``A x``); this nonlinear fit is the reference that noise-free data would
+    converge to. Its residual is the model-representation floor (~1e-4 mm for TALOS).
+    """
+    rng = np.random.default_rng(seed)
+    post = {s: contact_postures(cm, truth.chain_theta(s), n_per_chain, rng)
+            for s, cm in model.chains.items()}
+    return solve(build_identification_problem(model, post, base=base)).xb
+
+
+def round_trip(seed: int = 0, n_train: int = 41, n_validation: int = 9,
+               noise: NoiseModel | None = None, sigmas: ErrorSigmas | None = None,
+               chains=CHAIN_NAMES, bench: Bench | None = None,
+               weighting: str = "gls") -> RoundTrip:
+    """Sample a truth, synthesise ``n_train`` + ``n_validation`` contacts per chain, identify.
+
+    Args:
+        seed: seeds the truth, the postures and the encoder noise.
+        n_train, n_validation: contacts per chain.
+        noise: encoder noise (default 0.05 deg, as FIGAROH's synthetic example).
+        sigmas: injected-error magnitudes.
+    """
+    noise = noise or NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.05)))
+    rng = np.random.default_rng(seed)
+    model = build_model(bench, chains)
+    base = analyse(model, seed=seed)
+    truth = GeometricErrors.sample(rng, sigmas, chains)
+    true_q = {s: contact_postures(cm, truth.chain_theta(s), n_train + n_validation, rng)
+              for s, cm in model.chains.items()}
+    meas = {s: encoder_readings(q, noise.encoder_sigma_rad, noise.encoder_resolution_rad, rng)
+            for s, q in true_q.items()}
+    train = {s: q[:n_train] for s, q in meas.items()}
+    val = {s: q[n_train:] for s, q in meas.items()}
+    res = solve(build_identification_problem(model, train, noise, weighting, base))
+    xb_true = truth_in_base(model, base, truth)
+    y0 = model.evaluate(val, None, jacobians=False).y
+    y1 = model.evaluate(val, base.to_full(res.xb), jacobians=False).y
+    return RoundTrip(truth, xb_true, res, residual_stats(y0), residual_stats(y1),
+                     res.nees(xb_true))

@@ -1,0 +1,205 @@
+"""Read recorded joint logs of table contacts (CSV with named joints), tolerant of header quirks.
+
+A log is a CSV file whose first row names the joints and whose other rows are postures: some
+metadata cells (gripper, frames, contact spot, ...) then one angle [rad] per named joint. Real
+logs disagree on where the header puts its names and padding (the TALOS logs pad with empty
+cells before or after the names), so the reader aligns on the names, not on header positions:
+
+- the joint names are the header cells that name a revolute joint of the URDF, in order;
+- every data row has the same number of cells; its joint angles are its *last* J cells, in the
+  order of the header's names, and whatever comes before them is metadata;
+- the row width is the one most data rows share; a row of another width is an error.
+
+It is strict about what would silently corrupt a calibration: a missing joint, a non-numeric or
+non-finite angle, a row with the wrong number of cells. Each raises `PlanecalError` naming the
+file, the 1-based row (as a text editor counts lines) and the problem.
+"""
+
+from __future__ import annotations
+
+import csv
+import re
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES, get_chain, joint_limits
+
+_SIDE_PATTERN = re.compile(r"(?<![a-z])(left|right)_gripper(?![a-z])")
+
+
+@dataclass(frozen=True)
+class JointLog:
+    """The postures of one log file.
+
+    Attributes:
+        path: the file read.
+        joint_names: joints named by the header, in column order.
+        angles_rad: (N, J) joint angles [rad], columns in ``joint_names`` order.
+        metadata: per posture, the metadata cells before its angles.
+        rows: per posture, its 1-based row in the file.
+    """
+
+    path: Path
+    joint_names: tuple[str, ...]
+    angles_rad: np.ndarray
+    metadata: tuple[tuple[str, ...], ...]
+    rows: tuple[int, ...]
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def chain_postures(self, side: str, index: Sequence[int] | None = None) -> np.ndarray:
+        """(N, 15) postures of chain ``side`` [rad] in chain order (foot -> hand).
+
+        Raises:
+            PlanecalError: the header lacks joints of the chain (names the file and them).
+        """
+        joints = get_chain(side).joints
+        missing = [j for j in joints if j not in self.joint_names]
+        if missing:
+            raise PlanecalError(f"{self.path}: row 1 (header) lacks {len(missing)} joint(s) of "
+                                f"the {side} chain: {', '.join(missing)}")
+        cols = [self.joint_names.index(j) for j in joints]
+        Q = self.angles_rad[:, cols]
+        return Q if index is None else Q[np.asarray(index, dtype=int)]
+
+    def sides(self) -> list[str | None]:
+        """Chain of each posture read from its metadata (``talos/<side>_gripper``), or None.
+
+        Raises:
+            PlanecalError: a row names both grippers.
+        """
+        out = []
+        for row, meta in zip(self.rows, self.metadata):
+            found = {m for cell in meta for m in _SIDE_PATTERN.findall(cell.lower())}
+            if len(found) > 1:
+                raise PlanecalError(f"{self.path}: row {row} names both the left and the right "
+                                    f"gripper in its metadata ({', '.join(meta)})")
+            out.append(found.pop() if found else None)
+        return out
+
+
+def read_joint_log(path: str | Path) -> JointLog:
+    """Read one joint log; see the module docstring for the layout it accepts.
+
+    Raises:
+        PlanecalError: unreadable file, no joint names in the header, no data rows, a row of the
+            wrong width, or a missing, non-numeric or non-finite angle (file, row and problem).
+    """
+    path = Path(path)
+    table = _read_rows(path)
+    if not table:
+        raise PlanecalError(f"{path}: the file is empty; expected a header row naming the joints")
+    header_row, header = table[0]
+    known = set(joint_limits())
+    names = tuple(c.strip() for c in header if c.strip() in known)
+    if not names:
+        raise PlanecalError(f"{path}: row {header_row} (header) names no joint of the robot; "
+                            "expected joint names such as arm_left_1_joint, leg_left_1_joint")
+    repeated = sorted(n for n, k in Counter(names).items() if k > 1)
+    if repeated:
+        raise PlanecalError(f"{path}: row {header_row} (header) names these joints more than "
+                            f"once: {', '.join(repeated)}")
+    data = table[1:]
+    if not data:
+        raise PlanecalError(f"{path}: no data rows after the header")
+    width = _common_width(path, data, len(names))
+    n_meta = width - len(names)
+    angles = np.empty((len(data), len(names)))
+    for k, (row, cells) in enumerate(data):
+        if len(cells) != width:
+            raise PlanecalError(
+                f"{path}: row {row} has {len(cells)} cells; the other rows have {width} "
+                f"({n_meta} metadata + {len(names)} joint angles)")
+        for c, (name, text) in enumerate(zip(names, cells[n_meta:])):
+            angles[k, c] = _angle(path, row, n_meta + c + 1, name, text)
+    meta = tuple(tuple(c.strip() for c in cells[:n_meta]) for _, cells in data)
+    return JointLog(path, names, angles, meta, tuple(r for r, _ in data))
+
+
+def read_chain_postures(paths: Sequence[str | Path], chains: Sequence[str]
+                        ) -> dict[str, np.ndarray]:
+    """Postures per chain from several logs; each posture goes to the chain its metadata names.
+
+    A posture without a gripper in its metadata goes to the only chain asked for; with two
+    chains asked for, it is an error (which chain touched is unknown).
+
+    Raises:
+        PlanecalError: a log holds contacts of a chain not asked for, a posture's chain is
+            ambiguous, a chain gets no posture, or any `read_joint_log` error.
+    """
+    chains = tuple(chains)
+    for side in chains:
+        get_chain(side)
+    parts: dict[str, list[np.ndarray]] = {s: [] for s in chains}
+    for p in paths:
+        log = read_joint_log(p)
+        sides = log.sides()
+        for side in CHAIN_NAMES:
+            idx = [i for i, s in enumerate(sides) if s == side or (s is None and len(chains) == 1
+                                                                   and side == chains[0])]
+            if not idx:
+                continue
+            if side not in chains:
+                raise PlanecalError(
+                    f"{log.path}: row {log.rows[idx[0]]} is a {side}-gripper contact but the "
+                    f"chains asked for are {', '.join(chains)}; pass only their logs")
+            parts[side].append(log.chain_postures(side, idx))
+        unknown = [log.rows[i] for i, s in enumerate(sides) if s is None]
+        if unknown and len(chains) > 1:
+            raise PlanecalError(
+                f"{log.path}: row {unknown[0]} names no gripper (talos/left_gripper or "
+                "talos/right_gripper) in its metadata, so its chain is unknown; calibrate one "
+                "chain at a time with such logs")
+    empty = [s for s in chains if not parts[s]]
+    if empty:
+        raise PlanecalError(f"no posture of the {' and '.join(empty)} chain in "
+                            f"{', '.join(str(p) for p in paths)}")
+    return {s: np.vstack(parts[s]) for s in chains}
+
+
+def _read_rows(path: Path) -> list[tuple[int, list[str]]]:
+    """Non-blank CSV rows with their 1-based line number; trailing line breaks ignored."""
+    try:
+        with path.open(newline="") as f:
+            reader = csv.reader(f)
+            out = []
+            for cells in reader:
+                if any(c.strip() for c in cells):
+                    out.append((reader.line_num, cells))
+            return out
+    except FileNotFoundError:
+        raise PlanecalError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, csv.Error) as e:
+        raise PlanecalError(f"{path}: cannot be read as CSV text ({e})") from None
+
+
+def _common_width(path: Path, data: list[tuple[int, list[str]]], n_joints: int) -> int:
+    """The row width most data rows share (the first row's on a tie)."""
+    counts = Counter(len(cells) for _, cells in data)
+    best = max(counts.values())
+    width = next(len(cells) for _, cells in data if counts[len(cells)] == best)
+    if width < n_joints:
+        row = next(r for r, cells in data if len(cells) == width)
+        raise PlanecalError(f"{path}: row {row} has {width} cells, fewer than the {n_joints} "
+                            "joints the header names")
+    return width
+
+
+def _angle(path: Path, row: int, column: int, joint: str, text: str) -> float:
+    where = f"{path}: row {row}, column {column} ({joint})"
+    if not text.strip():
+        raise PlanecalError(f"{where}: empty cell; expected a joint angle in rad")
+    try:
+        v = float(text)
+    except ValueError:
+        raise PlanecalError(f"{where}: {text.strip()!r} is not a number; expected a joint "
+                            "angle in rad") from None
+    if not np.isfinite(v):
+        raise PlanecalError(f"{where}: {text.strip()!r} is not a finite angle")
+    return v

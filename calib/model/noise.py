@@ -1,0 +1,53 @@
+"""Measurement noise of a plane contact, propagated from the joint encoders.
+
+The three measured numbers (z [m], roll, pitch [rad]) come from the encoders through df/dq, so
+their noise is correlated and of mixed units: ``Sigma_i = J_q,i Sigma_q J_q,i^T + Sigma_extra``.
+Weighting each posture by ``Sigma_i^-1`` (generalised least squares) is what makes the estimator
+efficient and its covariance honest.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planecal.errors import PlanecalError
+
+
+@dataclass(frozen=True)
+class NoiseModel:
+    """Encoder and contact noise.
+
+    Attributes:
+        encoder_sigma_rad: standard deviation of each encoder reading [rad].
+        encoder_resolution_rad: encoder quantisation step [rad] (adds step^2 / 12 variance).
+        contact_sigma: extra noise of the contact itself (z [m], roll [rad], pitch [rad]), e.g.
+            contact compliance; independent of the encoders.
+    """
+
+    encoder_sigma_rad: float = 0.0
+    encoder_resolution_rad: float = 0.0
+    contact_sigma: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        vals = (self.encoder_sigma_rad, self.encoder_resolution_rad, *self.contact_sigma)
+        if len(self.contact_sigma) != 3 or any((not np.isfinite(v)) or v < 0 for v in vals):
+            raise PlanecalError("noise standard deviations must be finite and >= 0, and "
+                                f"contact_sigma has 3 values (z, roll, pitch); got {vals}")
+
+    @property
+    def joint_variance(self) -> float:
+        """Variance [rad^2] of one encoder reading."""
+        return self.encoder_sigma_rad**2 + self.encoder_resolution_rad**2 / 12.0
+
+    @property
+    def is_known(self) -> bool:
+        """True when the model gives an absolute noise level (covariances need no rescaling)."""
+        return self.joint_variance > 0 or any(s > 0 for s in self.contact_sigma)
+
+    def covariances(self, J_q: np.ndarray) -> np.ndarray:
+        """(M, 3, 3) covariance of each posture's measurement from its (M, 3, 15) J_q."""
+        S = self.joint_variance * np.einsum("mij,mkj->mik", J_q, J_q)
+        S += np.diag(np.square(self.contact_sigma))[None]
+        return S

@@ -1,0 +1,53 @@
+"""Synthetic contacts from a known model: the calibration's own round trip, no physics.
+
+Each posture starts from a uniform in-limit joint draw and is projected onto the true contact
+manifold ``f_true(q) = 0`` (3 equations, 15 joints) by damped Gauss-Newton, so that the true model
+reads exactly zero, as a real 3-point contact would. Encoder noise is then added.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planecal.calib.model.kinematics import ChainModel
+from planecal.errors import PlanecalError
+from planecal.models import joint_limits
+
+
+def contact_postures(true_model: ChainModel, theta_true: np.ndarray, n: int,
+                     seed: int | np.random.Generator = 0, tol: float = 1e-13,
+                     max_tries: int | None = None) -> np.ndarray:
+    """``n`` in-limit chain postures (n, 15) [rad] where the true model measures 0."""
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    lim = joint_limits(true_model.model)
+    lo = np.array([lim[j][0] for j in true_model.joint_names])
+    hi = np.array([lim[j][1] for j in true_model.joint_names])
+    out: list[np.ndarray] = []
+    max_tries = max_tries or 20 * n
+    tries = 0
+    while len(out) < n and tries < max_tries:
+        batch = int(1.5 * (n - len(out))) + 8
+        Q = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), size=(batch, len(lo)))
+        tries += batch
+        for _ in range(30):  # Gauss-Newton with minimum-norm steps, projected on the limits
+            ev = true_model.evaluate(Q, theta_true)
+            if np.abs(ev.y).max() < tol:
+                break
+            JJt = np.einsum("nij,nkj->nik", ev.dy_dq, ev.dy_dq) + 1e-12 * np.eye(3)
+            step = np.einsum("nji,nj->ni", ev.dy_dq, np.linalg.solve(JJt, ev.y[..., None])[..., 0])
+            Q = np.clip(Q - step, lo, hi)
+        y = true_model.measure(Q, theta_true)
+        out.extend(Q[np.abs(y).max(axis=1) < tol])
+    if len(out) < n:
+        raise PlanecalError(f"only {len(out)} of {n} synthetic contacts converged in {tries} tries")
+    return np.array(out[:n])
+
+
+def encoder_readings(Q: np.ndarray, sigma_rad: float, resolution_rad: float = 0.0,
+                     seed: int | np.random.Generator = 0) -> np.ndarray:
+    """Joint angles as the encoders report them: Gaussian noise, then quantisation."""
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    Qm = np.asarray(Q, dtype=float) + rng.normal(0.0, sigma_rad, size=np.shape(Q))
+    if resolution_rad > 0:
+        Qm = np.round(Qm / resolution_rad) * resolution_rad
+    return Qm

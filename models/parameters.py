@@ -1,0 +1,95 @@
+"""Names of the geometric parameters, and how chains share them.
+
+Per chain: 6 per placement (``<urdf_joint>.px|py|pz|phix|phiy|phiz``) on the 17 placements of
+`planecal.models.Chain.placements`, then 6 plane parameters: ``<side>_contact.z|roll|pitch``
+(contact
+frame in the flange) and ``<side>_plane.z|roll|pitch`` (table plane in the foot frame). That is
+the paper's (N_J + 2) x 6 + 6 = 108. Two chains share the 12 torso placement parameters.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from planecal.errors import InvalidName
+from planecal.models import get_chain
+
+PLACEMENT_COMPONENTS = ("px", "py", "pz", "phix", "phiy", "phiz")
+PLANE_COMPONENTS = ("z", "roll", "pitch")
+UNITS = {"px": "m", "py": "m", "pz": "m", "phix": "rad", "phiy": "rad", "phiz": "rad",
+         "z": "m", "roll": "rad", "pitch": "rad"}
+
+
+def chain_parameter_names(side: str) -> tuple[str, ...]:
+    """The 108 parameter names of one chain, in the order of its theta vector."""
+    chain = get_chain(side)
+    names = [f"{j}.{c}" for j in chain.placements for c in PLACEMENT_COMPONENTS]
+    names += [f"{chain.contact_prefix}.{c}" for c in PLANE_COMPONENTS]
+    names += [f"{chain.plane_prefix}.{c}" for c in PLANE_COMPONENTS]
+    return tuple(names)
+
+
+def is_plane_parameter(name: str) -> bool:
+    """True for the contact-frame and table-plane parameters (not joint placements)."""
+    return name.split(".")[0].endswith(("_contact", "_plane"))
+
+
+def unit_of(name: str) -> str:
+    """'m' or 'rad'."""
+    return UNITS[name.rsplit(".", 1)[1]]
+
+
+@dataclass(frozen=True)
+class ParameterSpace:
+    """The parameter vector of one chain or several chains, with shared names counted once.
+
+    Attributes:
+        chains: chain sides in order.
+        names: the parameter names, chain by chain, a shared one where it first appears.
+    """
+
+    chains: tuple[str, ...]
+    names: tuple[str, ...]
+
+    @classmethod
+    def for_chains(cls, chains: Sequence[str]) -> ParameterSpace:
+        chains = tuple(chains)
+        if not chains:
+            raise InvalidName("chain", "", ("left", "right"))
+        if len(set(chains)) != len(chains):
+            raise ValueError(f"chains repeated in {chains}")
+        names: list[str] = []
+        seen: set[str] = set()
+        for side in chains:
+            for n in chain_parameter_names(side):
+                if n not in seen:
+                    seen.add(n)
+                    names.append(n)
+        return cls(chains, tuple(names))
+
+    @property
+    def size(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        try:
+            return self._index[name]
+        except KeyError:
+            raise InvalidName("parameter", name, self.names) from None
+
+    def chain_columns(self, side: str) -> np.ndarray:
+        """Indices into `names` of the 108 parameters of chain ``side``, in chain order."""
+        if side not in self.chains:
+            raise InvalidName("chain", side, self.chains)
+        return np.array([self._index[n] for n in chain_parameter_names(side)])
+
+    @property
+    def _index(self) -> dict[str, int]:
+        cache = self.__dict__.get("_index_cache")
+        if cache is None:
+            cache = {n: i for i, n in enumerate(self.names)}
+            object.__setattr__(self, "_index_cache", cache)
+        return cache

@@ -1,0 +1,228 @@
+"""The campaign's Rerun recording, ``recording.rrd``: every stage of a finished campaign folder.
+
+It reads the folder only (report.json, stages/, the three URDFs, pool/, contacts/, figures/,
+identification.npz, validation/), so any finished campaign can be recorded again. Open it with
+``rerun DIR/recording.rrd``. Timelines (see `TIMELINES`):
+
+    candidate           pool row of each logged candidate (nominal robot, pool base pose)
+    selected            the selected postures, left chain then right, in ranking order
+    sim_time            every contact one after the other, in play order [s]: the true robot
+                        moved by the encoder samples
+    contact_time        each contact's own simulated time [s]: the series of all contacts overlaid
+    contact             play order: each contact's outcome, and the three robots at its recorded
+                        posture (where each model believes the hand is, from the same encoders)
+    k, weight_rank, detmax_exchange   the IROC curves (`recording_curves`)
+    lm_iteration, base_parameter      the identification
+    validation_posture                the validation errors per posture and model
+
+Where a robot is not moved (e.g. the truth on the candidate timeline) it stands at half-sitting.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from planecal.calib import GeometricErrors
+from planecal.calib.design.pool import Pool, load_pool
+from planecal.campaign.recording.blueprint import campaign_blueprint
+from planecal.campaign.recording.contacts import ContactLog
+from planecal.campaign.recording.curves import (
+    log_identification,
+    log_selection_curves,
+    log_summary,
+    log_validation,
+)
+from planecal.campaign.recording.rerun_log import Recording
+from planecal.campaign.standing_base import StandingBase
+from planecal.config import BenchConfig
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES, Bench, half_sitting
+
+ROBOTS = {"truth": ("visual", None), "nominal": ("collision", (0.85, 0.35, 0.3, 1.0)),
+          "calibrated": ("collision", (0.3, 0.75, 0.4, 1.0))}
+"""The three robots, each from its URDF in the campaign folder (``<label>.urdf``): which
+meshes show it and its colour. The true robot has the detailed meshes; the two beliefs the
+light collision ones (a sixth of the size), coloured, so that they stand out beside it."""
+TIMELINES = {"candidate": "sequence", "selected": "sequence", "sim_time": "duration",
+             "contact_time": "duration", "contact": "sequence", "k": "sequence",
+             "weight_rank": "sequence", "detmax_exchange": "sequence",
+             "lm_iteration": "sequence", "base_parameter": "sequence",
+             "validation_posture": "sequence"}
+REST_INDEX = -1
+"""Index (sequence, or [s]) of the half-sitting rows on every timeline, before any data."""
+MOTION_PERIOD_S = 0.04
+"""Robot motion during the contacts is decimated to one posture per this period [s]..."""
+MOTION_TOL_RAD, MOTION_TOL_M = 0.002, 0.0005
+"""...and a joint (the base) is logged only where it moved by more than this [rad] ([m])."""
+CONTACT_GAP_S = 0.5
+"""Pause [s] between two contacts on the sim_time timeline."""
+SIDE_COLORS = {"left": (40, 120, 220), "right": (220, 90, 40)}
+
+
+def write_recording(out_dir: str | Path, candidates_logged: int = 300) -> Path:
+    """Write ``out_dir/recording.rrd`` (atomically) from the finished campaign in ``out_dir``.
+
+    Args:
+        out_dir: a campaign folder with its report.json.
+        candidates_logged: at most this many pool candidates on the candidate timeline
+            (evenly spread over the pool).
+
+    Returns:
+        The path of the recording.
+    """
+    root = Path(out_dir)
+    report = _read_json(root / "report.json", "a finished campaign folder has report.json")
+    tables = report["scenario"]["tables"]
+    bench = BenchConfig(**{k: tuple(v) if isinstance(v, list) else v
+                           for k, v in tables["bench"].items()}).bench()
+    final = root / "recording.rrd"
+    part = root / "recording.rrd.part"
+    rec = Recording(part, f"{report['scenario']['name']}-seed{report['seed']}")
+    try:
+        ctx = _Context(root, report, bench, rec)
+        ctx.log_bench()
+        ctx.log_robots()
+        pool = load_pool(root / "pool" / "pool.npz")
+        ctx.log_candidates(pool, candidates_logged)
+        ctx.log_selected(pool)
+        ctx.log_contacts()
+        log_selection_curves(rec, root, report)
+        log_identification(rec, root)
+        log_validation(rec, root, report)
+        log_summary(rec, report)
+        rec.rec.send_blueprint(campaign_blueprint(list(ctx.robots), list(report["selection"])))
+    except BaseException:
+        rec.close()
+        part.unlink(missing_ok=True)
+        raise
+    rec.close()
+    os.replace(part, final)
+    return final
+
+
+def _read_json(path: Path, why: str):
+    if not path.is_file():
+        raise PlanecalError(f"{path} is missing: {why}")
+    return json.loads(path.read_text())
+
+
+def rest_indexes() -> list[rr.TimeColumn]:
+    """One row at `REST_INDEX` on every timeline."""
+    return [rr.TimeColumn(name, sequence=[REST_INDEX]) if kind == "sequence"
+            else rr.TimeColumn(name, duration=[float(REST_INDEX)])
+            for name, kind in TIMELINES.items()]
+
+
+class _Context:
+    """What the logging steps share: the folder, its report, the bench and the robots."""
+
+    def __init__(self, root: Path, report: dict, bench: Bench, rec: Recording):
+        self.root, self.report, self.bench, self.rec = root, report, bench, rec
+        self.truth = GeometricErrors.from_json_dict(
+            _read_json(root / "stages" / "truth.json", "the truth stage")["result"]["errors"])
+        self.robots: dict[str, StandingBase] = {}
+
+    def log_bench(self) -> None:
+        """The table box at its TRUE pose, the nominal and identified table tops, the feet."""
+        from planecal import sim
+        from planecal.sim.world.truth import true_plane_in_world
+
+        t = self.bench.table
+        T_plane = true_plane_in_world(self.bench, self.truth)
+        T_box = T_plane.copy()
+        T_box[:3, 3] = T_plane[:3, :3] @ [0.0, 0.0, -t.thickness_m / 2] + T_plane[:3, 3]
+        self.rec.log_box("world/table", T_box, [t.size_xy_m[0] / 2, t.size_xy_m[1] / 2,
+                                                t.thickness_m / 2])
+        hx, hy = t.size_xy_m[0] / 2, t.size_xy_m[1] / 2
+        top = np.array([[hx, hy], [-hx, hy], [-hx, -hy], [hx, -hy], [hx, hy]])
+        self._outline("world/table_top/nominal", t.plane_in_world(), top, (120, 120, 120))
+        for side, planes in self.report.get("plane_in_sole", {}).items():
+            T = self.bench.foot_in_world(side) @ np.asarray(planes["identified"])
+            self._outline(f"world/table_top/identified_{side}", T, top, SIDE_COLORS[side])
+        scene = sim.build_scene(GeometricErrors.zero(), self.bench)
+        self.encoder_names = list(scene.joint_names)
+        for side in CHAIN_NAMES:
+            sole = sim.sole_polygon(scene, side)
+            self._outline(f"world/feet/{side}", self.bench.foot_in_world(side),
+                          np.vstack([sole, sole[:1]]), SIDE_COLORS[side])
+
+    def _outline(self, entity: str, T_world: np.ndarray, xy: np.ndarray, color) -> None:
+        P = np.column_stack([xy, np.zeros(len(xy))]) @ T_world[:3, :3].T + T_world[:3, 3]
+        self.rec.rec.log(entity, rr.LineStrips3D([P], radii=0.002, colors=[color]), static=True)
+
+    def log_robots(self) -> None:
+        """Meshes of each robot, its fingertips on its own contact frames, and its
+        half-sitting rest rows on every timeline."""
+        g = self.bench.gripper
+        rest = half_sitting()
+        names, q_rest = list(rest), np.array([list(rest.values())])
+        for label, (meshes, rgba) in ROBOTS.items():
+            path = self.root / f"{label}.urdf"
+            if not path.is_file():
+                continue
+            text = path.read_text()
+            self.rec.log_robot(label, text, meshes, rgba)
+            self.robots[label] = StandingBase(text, self.bench.foot_in_world("left"))
+            for side in CHAIN_NAMES:
+                self.rec.rec.log(f"robot_{label}/fingertips/{side}",
+                                 rr.Points3D(g.fingertip_centers_in_contact(),
+                                             radii=g.fingertip_radius_m,
+                                             colors=[SIDE_COLORS[side]]),
+                                 rr.CoordinateFrame(f"{label}/{side}_contact"), static=True)
+            base = self.robots[label].base_poses(names, q_rest)
+            self.rec.log_postures(label, names, q_rest, base, rest_indexes())
+
+    def log_candidates(self, pool: Pool, candidates_logged: int) -> None:
+        """Up to ``candidates_logged`` pool candidates (evenly spread), nominal robot."""
+        n = len(pool.q)
+        rows = np.unique(np.linspace(0, n - 1, min(candidates_logged, n)).round().astype(int))
+        if n == 0 or len(rows) == 0:
+            return
+        index = [rr.TimeColumn("candidate", sequence=rows)]
+        self.rec.log_postures("nominal", pool.joint_names.tolist(), pool.q[rows],
+                              pool.base_pose[rows], index)
+        self._targets("candidates/target", pool, rows, index)
+        self.rec.log_series("candidates/com_margin_m", pool.com_margin_m[rows], index)
+        self.rec.log_series("candidates/clearance_m", pool.clearance_m[rows], index)
+
+    def log_selected(self, pool: Pool) -> None:
+        """The selected postures (report.json's pool_rows), nominal robot, chain after chain."""
+        rows = np.array([r for s in self.report["selection"].values() for r in s["pool_rows"]],
+                        dtype=int)
+        if len(rows) == 0:
+            return
+        index = [rr.TimeColumn("selected", sequence=np.arange(len(rows)))]
+        self.rec.log_postures("nominal", pool.joint_names.tolist(), pool.q[rows],
+                              pool.base_pose[rows], index)
+        self._targets("selected/target", pool, rows, index)
+        self.rec.log_series("selected/pool_row", rows, index)
+
+    def _targets(self, entity: str, pool: Pool, rows: np.ndarray, index) -> None:
+        """The planned contact point of each row on the nominal table top."""
+        T = self.bench.table.plane_in_world()
+        xy = pool.targets[pool.target[rows]]
+        P = np.column_stack([xy, np.zeros(len(rows))]) @ T[:3, :3].T + T[:3, 3]
+        colors = np.array([SIDE_COLORS[c] for c in pool.chain[rows]], dtype=np.uint8)
+        self.rec.rec.send_columns(entity, indexes=index, columns=rr.Points3D.columns(
+            positions=P, colors=colors, radii=np.full(len(rows), 0.012)))
+
+    def log_contacts(self) -> None:
+        """Each played contact's series, the true robot moved by its encoders on sim_time,
+        and every robot at each contact's recorded posture on the contact timeline (where
+        each model believes the hand is, from the same encoders)."""
+        played = _read_json(self.root / "stages" / "experiment.json",
+                            "the experiment stage")["result"]["contacts"]
+        log = ContactLog(self.rec, self.root, played, MOTION_PERIOD_S, CONTACT_GAP_S)
+        names, Q = self.encoder_names, log.motion_encoders
+        if "truth" in self.robots and len(Q):
+            self.rec.log_motion("truth", names, Q, self.robots["truth"].base_poses(names, Q),
+                                "sim_time", log.motion_times, MOTION_TOL_RAD, MOTION_TOL_M)
+        for label, base in self.robots.items():
+            if len(log.recorded):
+                self.rec.log_postures(label, names, log.recorded,
+                                      base.base_poses(names, log.recorded), "contact")

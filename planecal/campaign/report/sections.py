@@ -1,0 +1,220 @@
+"""The report's sections on selection, contacts, identification and validation (markdown lines
+from report.json; each copes with absent data)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from planecal.campaign.report.markdown import MISSING, get, image, num, pct, plural, table
+
+ZRP = (("z_mm", "z [mm]"), ("roll_deg", "roll [deg]"), ("pitch_deg", "pitch [deg]"))
+"""report.json keys of the three plane-contact components and their column headers."""
+
+
+def selection_section(folder: Path, r: dict) -> list[str]:
+    sel, pool = r.get("selection") or {}, r.get("pool") or {}
+    out = ["## Candidate pool and posture selection", ""]
+    if pool:
+        rej = ", ".join(f"{k} {v}" for k, v in (pool.get("rejected") or {}).items() if v)
+        out += [f"Candidate pool: {num(pool.get('in_pool'))} feasible contact postures of "
+                f"{num(pool.get('requested'))} requested, from {num(pool.get('attempts'))} "
+                f"attempts (acceptance {pct(pool.get('acceptance_rate'))}, cache "
+                f"{pool.get('cache', MISSING)}); rejected: {rej or 'none'}.", ""]
+    rows, more = [], []
+    cap = get(r, "scenario", "tables", "selection", "max_per_chain")
+    for side, s in sel.items():
+        dm = s.get("detmax") or {}
+        rows.append([side, s.get("k"), s.get("k_rule", MISSING), cap, s.get("O1"),
+                     s.get("bound_O1"), pct(s.get("efficiency")), s.get("n_candidates"),
+                     s.get("seconds")])
+        more.append([side, s.get("O1_full_pool"), s.get("k_full_pool"), s.get("k_global"),
+                     s.get("k_paper"), dm.get("k"), dm.get("restarts"), dm.get("best_O1"),
+                     dm.get("iroc_over_detmax")])
+    out += ["IROC per chain: D-optimal weights over the pool, candidates ranked by weight, the "
+            "first k played. O1 = det(I_B)^(1/2N_b) / sqrt(k); the bound is the certified "
+            "continuous optimum, which no k-subset can beat. Paper: O1 1.61 with 41 of 1500 "
+            "candidates (its units differ: compare percentages of the bound, not O1). The O1 "
+            "figures mark the global maximum and the paper's first-decrease rule; the k played "
+            "follows the scenario's k rule and cap (table).", ""]
+    out += table(["chain", "k played [-]", "k rule", "k cap [-]", "O1 [-]", "bound O1 [-]",
+                  "O1 / bound", "candidates [-]", "selection time [s]"], rows)
+    out += ["The other stop rules, and DETMAX (exchange algorithm from random starts) at the "
+            "same k:", ""]
+    out += table(["chain", "O1 whole pool [-]", "k reaching whole pool [-]", "k global max [-]",
+                  "k paper rule [-]", "DETMAX k [-]", "DETMAX runs [-]", "DETMAX best O1 [-]",
+                  "IROC / DETMAX [-]"], more)
+    for side in sel:
+        out += [f"**{side} chain**", ""]
+        for stem, alt in (("o1_vs_k", "O1 along the IROC ranking"),
+                          ("weights", "sorted D-optimal weights"),
+                          ("detmax", "DETMAX vs IROC")):
+            rel = f"figures/{side}_{stem}.png"
+            if stem == "detmax" and not sel[side].get("detmax"):
+                out += ["*DETMAX did not run for this chain (`detmax_restarts = 0`).*", ""]
+            else:
+                out += image(folder, rel, f"{side}: {alt}")
+    return out
+
+
+def experiment_section(folder: Path, r: dict) -> list[str]:
+    e = r.get("experiment")
+    out = ["## Contacts played in MuJoCo", ""]
+    if not e:
+        return out + ["The experiment stage did not run.", ""]
+    from planecal.sim.control.contact_result import REASONS
+
+    rows = [[side, c.get("attempted"), c.get("succeeded"),
+             pct(c["succeeded"] / c["attempted"]) if c.get("attempted") else MISSING]
+            for side, c in (e.get("per_chain") or {}).items()]
+    rows.append(["**all**", e.get("attempted"), e.get("succeeded"),
+                 pct(e["succeeded"] / e["attempted"]) if e.get("attempted") else MISSING])
+    out += ["Each chain plays its candidates in IROC order on the true robot (admittance "
+            "contact, three fingertips on the table); a failed contact is replaced by the next "
+            "ranked candidate.", ""]
+    out += table(["chain", "attempted [-]", "succeeded [-]", "success rate"], rows)
+    fails = e.get("failures") or {}
+    if fails:
+        out += table(["failure", "count [-]", "meaning"],
+                     [[k, v, REASONS.get(k, "")] for k, v in fails.items()])
+    else:
+        out += ["No contact failed.", ""]
+    out += [f"Ground truth of the successful contacts (never seen by the calibration): "
+            f"{num(e.get('declared_three_point_but_not'))} declared 3-point but not truly so; "
+            f"largest true |z| {num(e.get('true_z_mm_max_abs'))} mm, largest true tilt "
+            f"{num(e.get('true_tilt_deg_max'))} deg"
+            + (f" (of the truly 3-point ones: {num(e['three_point_true_z_mm_max_abs'])} mm, "
+               f"{num(e.get('three_point_true_tilt_deg_max'))} deg)"
+               if e.get("three_point_true_z_mm_max_abs") is not None else "")
+            + ", peak fingertip force "
+            f"{num(e.get('peak_force_n_max'))} N. Per contact: "
+            f"{num(e.get('sim_s_per_contact'))} s simulated, "
+            f"{num(e.get('wall_s_per_contact'))} s wall clock.", ""]
+    return (out + image(folder, "figures/contact_outcomes.png", "contact outcome counts")
+            + image(folder, "figures/contact_series.png", "one contact's time series"))
+
+
+def identification_section(folder: Path, r: dict) -> list[str]:
+    i = r.get("identification")
+    out = ["## Identification", ""]
+    if not i:
+        return out + ["The identification stage did not run.", ""]
+    rows = []
+    chains = dict(i.get("per_chain") or {})
+    for side, d in chains.items():
+        for when in ("before", "after"):
+            rows.append([side, "nominal" if when == "before" else "calibrated",
+                         get(d, when, "n")] + [get(d, when, "rms", k) for k, _ in ZRP])
+    for when in ("before", "after"):
+        rows.append(["**all**", "nominal" if when == "before" else "calibrated", i.get("n_used")]
+                    + [get(i, when, k) for k, _ in ZRP])
+    if i.get("estimator") == "map_after_lm_failed":
+        out += ["Levenberg-Marquardt did not converge (a nearly flat direction: the cost "
+                "hardly falls while the parameters drift), so the estimate below is the MAP one "
+                "with the error model's prior on the base parameters.", ""]
+    out += [f"{'MAP' if i.get('estimator') == 'map_after_lm_failed' else 'Levenberg-Marquardt'}"
+            f" on {num(i.get('n_base'))} base parameters, "
+            f"{i.get('weighting', MISSING)} weighting: {num(i.get('iterations'))} iterations, "
+            f"converged: {num(i.get('converged'))} ({i.get('reason', MISSING)}), condition "
+            f"number {num(i.get('condition_number'))}, chi2 per dof "
+            f"{num(i.get('chi2_per_dof'))}. Residual RMS on the calibration contacts (paper, "
+            f"real TALOS: z 9.19 -> 2.88 mm):", ""]
+    out += table(["chain", "model", "contacts [-]"] + [h for _, h in ZRP], rows)
+    rej = i.get("rejected") or []
+    if rej:
+        out += [f"{plural(len(rej), 'contact')} rejected as outliers (squared Mahalanobis "
+                "residual above the chi2 threshold; the last column is the simulator's truth):",
+                ""]
+        out += table(["chain", "pool row [-]", "d2 [-]", "threshold [-]", "truly 3-point"],
+                     [[c.get("side"), c.get("row"), c.get("d2"), c.get("d2_threshold"),
+                       c.get("truly_three_point")] for c in rej])
+    else:
+        out += ["No contact was rejected as an outlier.", ""]
+    return (out + image(folder, "figures/residuals.png", "residuals before and after")
+            + image(folder, "figures/lm_cost.png", "Levenberg-Marquardt cost"))
+
+
+VALIDATION_ROWS = (("nominal", "nominal"), ("calibrated", "calibrated"),
+                   ("truth_floor", "true model (floor)"))
+"""report.json keys of the validation models and the names of their rows in report.md."""
+
+
+def validation_section(folder: Path, r: dict) -> list[str]:
+    v = r.get("validation")
+    out = ["## Validation against the truth", ""]
+    if not v:
+        return out + ["The validation stage did not run.", ""]
+    out += ["Unseen pool postures, each planned three times: one nominal whole-body IK whose "
+            "target is offset until the chain of the nominal, the calibrated or the true model "
+            "puts its contact frame on its table, then held in MuJoCo under position control; "
+            "the error is the true contact frame against the true table. The true model's "
+            "error is the floor left by tracking, encoder noise and compliance. Paper (real "
+            "TALOS, 9 postures per chain): z 9.89 -> 4.54 mm.", ""]
+    rows = [[name, get(v, key, "n"), get(v, key, "failed")]
+            + [get(v, key, k) for k, _ in ZRP] + [get(v, key, "rms", "z_mm")]
+            for key, name in VALIDATION_ROWS]
+    out += table(["model", "postures held [-]", "failed [-]"]
+                 + [f"mean abs {h}" for _, h in ZRP] + ["RMS z [mm]"], rows)
+    out += [f"z improvement (nominal / calibrated): {num(v.get('z_improvement'))}; calibrated "
+            f"/ floor: {num(v.get('z_over_truth_floor'))} (the issue's targets for `paper`: "
+            ">= 5 and <= 1.5).", ""]
+    paired = paired_validation(folder)
+    if paired is not None and len({get(v, key, "n") for key, _ in VALIDATION_ROWS}) > 1:
+        out += ["The models held different postures, so the means above are over different "
+                f"sets. True errors on the {plural(paired['n'], 'posture')} that all three "
+                "models held:", ""]
+        out += table(["model", "postures [-]"] + [f"mean abs {h}" for _, h in ZRP],
+                     [[name, paired["n"]] + [get(paired, key, k) for k, _ in ZRP]
+                      for key, name in VALIDATION_ROWS])
+    out += prediction_lines(v.get("prediction") or {})
+    out += image(folder, "figures/validation.png", "validation errors per posture")
+    return out + pose6d_lines(folder, v.get("pose6d") or {})
+
+
+def prediction_lines(pred: dict) -> list[str]:
+    """Each model's prediction error at the held postures (absent in older campaigns)."""
+    if not any(isinstance(pred.get(k), dict) for k, _ in VALIDATION_ROWS):
+        return []
+    out = ["Prediction error at the held postures: where each model puts the contact frame "
+           "from the averaged encoders, minus where it truly is (the paper's cross-validation "
+           "residual, free of the servo's tracking error):", ""]
+    out += table(["model", "postures [-]"] + [f"mean abs {h}" for _, h in ZRP],
+                 [[name, get(pred, key, "n")] + [get(pred, key, k) for k, _ in ZRP]
+                  for key, name in VALIDATION_ROWS])
+    return out + [f"Prediction z improvement (nominal / calibrated): "
+                  f"{num(pred.get('z_improvement'))}.", ""]
+
+
+def paired_validation(folder: Path) -> dict | None:
+    """Mean |z|, |roll|, |pitch| per model over the validation postures held by every model
+    (a like-for-like comparison), from stages/validation.json; None when there are none."""
+    from planecal.campaign.report.figures import stage_result
+
+    postures = get(stage_result(Path(folder), "validation"), "touch", "postures", default=[])
+    labels = {"nominal": "nominal", "calibrated": "calibrated", "truth_floor": "truth"}
+    both = [p for p in postures if all(get(p, lab, "ok") for lab in labels.values())]
+    if not both:
+        return None
+    out: dict = {"n": len(both)}
+    for key, lab in labels.items():
+        errs = [[abs(e) for e in p[lab]["z_roll_pitch_error"]] for p in both]
+        out[key] = {k: sum(e[i] for e in errs) / len(errs) for i, (k, _) in enumerate(ZRP)}
+    return out
+
+
+def pose6d_lines(folder: Path, p6: dict) -> list[str]:
+    sides = [s for s in p6 if isinstance(p6[s], dict)]
+    if not sides:
+        return []
+    axes = ("x_mm", "y_mm", "z_mm", "rx_deg", "ry_deg", "rz_deg")
+    rows = [[side, model] + [get(p6, side, model, "rms", a) for a in axes]
+            + [get(p6, side, model, "position_mm_mean"), get(p6, side, model, "rotation_deg_mean")]
+            for side in sides for model in ("nominal", "calibrated")]
+    out = ["### 6D hand pose", "",
+           f"The foot -> contact pose of each model against the truth on "
+           f"{num(p6.get('postures_per_chain'))} random in-limit postures per chain (RMS per "
+           "foot-frame axis). A plane measures only z, roll and pitch of contacts lying on it: "
+           "x, y and yaw are not identifiable, and away from the contact manifold the "
+           "parameter combinations it fixed need not hold.", ""]
+    out += table(["chain", "model", "x [mm]", "y [mm]", "z [mm]", "rot x [deg]", "rot y [deg]",
+                  "rot z [deg]", "mean position [mm]", "mean rotation [deg]"], rows)
+    return out + image(folder, "figures/pose6d.png", "6D hand-pose error per axis")

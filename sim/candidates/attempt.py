@@ -1,0 +1,145 @@
+"""One candidate attempt: seeded random draw, contact IK, then the feasibility checks.
+
+Each attempt is a pure function of (seed, chain, target, attempt index): its own random stream
+(``numpy.random.default_rng([seed, chain, target, index])``), so a pool is the same whatever the
+number of workers or the order in which they finish.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES, Bench
+from planecal.models.statics import arm_torque_ratio
+from planecal.sim.candidates.collision import CollisionScene
+from planecal.sim.candidates.posture_ik import REVERSED_STATUS, IKSettings, PostureIK
+
+ACCEPTED = "accepted"
+IK_REASONS = {
+    "Infeasible_Problem_Detected": "ik_infeasible",
+    "Maximum_Iterations_Exceeded": "ik_iteration_limit",
+    "Maximum_WallTime_Exceeded": "ik_time_budget",
+    "Maximum_CpuTime_Exceeded": "ik_time_budget",
+    REVERSED_STATUS: "ik_hand_reversed",
+}
+"""IPOPT statuses with a reason of their own; any other failure to converge is ``ik_failed``."""
+REJECTIONS = ("ik_infeasible", "ik_iteration_limit", "ik_hand_reversed", "ik_time_budget",
+              "ik_failed", "joint_limits", "com_margin", "torque_limit", "self_collision",
+              "table_collision")
+"""Rejection reasons, in the order the checks run (an attempt counts under its first failure)."""
+OUTCOMES = (ACCEPTED, *REJECTIONS)
+RESIDUAL_TOLERANCE = 1e-9
+"""Largest accepted violation [m, rad] of the IK's equality constraints (feet and contact)."""
+BOUND_TOLERANCE_RAD = 1e-7
+"""Slack on the joint-limit margin for IPOPT's bound relaxation (1e-8 relative)."""
+
+
+@dataclass(frozen=True)
+class AttemptSettings:
+    """IK settings plus the acceptance thresholds of the checks that follow it."""
+
+    ik: IKSettings = IKSettings()
+    min_clearance_m: float = 0.005
+    max_torque_ratio: float = 0.85
+    """Largest gravity torque of the touching arm's joints over their effort limits: the
+    controller refuses postures above 1, and the approach pose and the contact force need
+    some headroom."""
+
+    def __post_init__(self):
+        if self.ik.max_torque_ratio > self.max_torque_ratio:
+            raise PlanecalError(f"the IK's torque bound {self.ik.max_torque_ratio} exceeds the "
+                                f"check's {self.max_torque_ratio}: it must be at most as large")
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """The outcome of one attempt (q and base_pose are NaN when the IK returned nothing)."""
+
+    chain: str
+    target: int
+    index: int
+    outcome: str
+    ik_status: str
+    q: np.ndarray
+    base_pose: np.ndarray
+    ik_residual: float
+    com_margin_m: float
+    clearance_m: float
+    yaw_rad: float
+    iterations: int
+    solve_s: float
+    """IPOPT solve time [s] (wall)."""
+    check_s: float = 0.0
+    """Time [s] of the checks after the IK (limits, balance, collisions)."""
+    cpu_s: float = 0.0
+    """CPU time [s] of the whole attempt in its process (less sensitive to a loaded machine)."""
+
+    @property
+    def accepted(self) -> bool:
+        return self.outcome == ACCEPTED
+
+
+def attempt_rng(seed: int, chain: str, target: int, index: int) -> np.random.Generator:
+    """The random stream of one attempt."""
+    return np.random.default_rng([int(seed), CHAIN_NAMES.index(chain), int(target), int(index)])
+
+
+class CandidateSampler:
+    """Runs attempts: one IK solver per chain (built on first use) and one collision scene."""
+
+    def __init__(self, bench: Bench | None = None, settings: AttemptSettings | None = None):
+        self.bench = bench or Bench()
+        self.settings = settings or AttemptSettings()
+        self.scene = CollisionScene(self.bench)
+        self._ik: dict[str, PostureIK] = {}
+
+    def ik(self, chain: str) -> PostureIK:
+        if chain not in self._ik:
+            self._ik[chain] = PostureIK(chain, self.bench, self.settings.ik)
+        return self._ik[chain]
+
+    def attempt(self, chain: str, target: int, target_xy: np.ndarray, index: int,
+                seed: int) -> Attempt:
+        """Draw, solve and check attempt ``index`` at table target ``target`` of ``chain``."""
+        cpu0 = time.process_time()
+        ik = self.ik(chain)
+        sol = ik.solve(np.asarray(target_xy, dtype=float), ik.random_draw(
+            attempt_rng(seed, chain, target, index)))
+        clearance = np.nan
+        t0 = time.perf_counter()
+        outcome = self._ik_outcome(sol.status, sol.residual)
+        if outcome is None:
+            outcome, clearance = self._check(chain, ik, sol)
+        return Attempt(chain, int(target), int(index), outcome, sol.status, sol.q,
+                       sol.base_pose, sol.residual, sol.com_margin_m, clearance, sol.yaw_rad,
+                       sol.iterations, sol.solve_s, time.perf_counter() - t0,
+                       time.process_time() - cpu0)
+
+    @staticmethod
+    def _ik_outcome(status: str, residual: float) -> str | None:
+        """Rejection of the IK result, or None when its point satisfies the equalities."""
+        if residual <= RESIDUAL_TOLERANCE and np.isfinite(residual):
+            return None  # a feasible point is a candidate whatever IPOPT's optimality verdict
+        return IK_REASONS.get(status, "ik_failed")
+
+    def _check(self, chain: str, ik: PostureIK, sol) -> tuple[str, float]:
+        q_free = sol.q[ik.free]
+        if np.any(q_free < ik.lower - BOUND_TOLERANCE_RAD) or np.any(
+                q_free > ik.upper + BOUND_TOLERANCE_RAD):
+            return "joint_limits", np.nan
+        if sol.com_margin_m < self.settings.ik.com_margin_m - RESIDUAL_TOLERANCE:
+            return "com_margin", np.nan
+        q_ff = np.r_[sol.base_pose, sol.q]
+        if arm_torque_ratio(self.scene.model, self.scene.data, q_ff, chain) > \
+                self.settings.max_torque_ratio:
+            return "torque_limit", np.nan
+        c = self.scene.clearance(q_ff, chain)
+        if c.self_m < self.settings.min_clearance_m:
+            return "self_collision", c.min_m
+        if c.table_m < self.settings.min_clearance_m:
+            return "table_collision", c.min_m
+        return ACCEPTED, c.min_m

@@ -1,0 +1,96 @@
+"""On-disk cache of generated pools, under a key of everything that changes the result.
+
+The key hashes the `CandidatesConfig`, the bench, the robot description files, the versions of
+the numerical libraries and the source of the code that computes a pool. Root directory:
+``$PLANECAL_CACHE`` or ``~/.cache/planecal``; a pool lives in ``candidates/<key>/`` with its
+statistics and, while it is being generated, the checkpoint of its attempts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from pathlib import Path
+
+import casadi as ca
+import coal
+import numpy as np
+import pinocchio as pin
+
+from planecal import calib, models
+from planecal.atomic import atomic_file
+from planecal.calib.design.pool import Pool, load_pool, save_pool
+from planecal.models import SRDF_PATH, URDF_PATH, Bench
+from planecal.paths import cache_root
+from planecal.sim.candidates.config import CandidatesConfig
+from planecal.sim.candidates.generate import generate_pool
+
+POOL_FILE = "pool.npz"
+STATS_FILE = "pool_stats.json"
+CHECKPOINT_FILE = "attempts.partial.npz"
+_SOURCES = [Path(__file__).parent, Path(calib.__file__).parent / "pool.py",
+            Path(calib.__file__).parent / "lie.py", Path(models.__file__).parent]
+
+
+def _source_digest() -> str:
+    h = hashlib.sha256()
+    for root in _SOURCES:
+        files = sorted(root.rglob("*.py")) if root.is_dir() else [root]
+        for f in files:
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def pool_key(config: CandidatesConfig, bench: Bench | None = None) -> str:
+    """Hex digest naming a pool: config, bench, robot files, library versions, source code."""
+    bench = bench or Bench()
+    doc = {
+        "config": config.to_json_dict(),
+        "bench": dataclasses.asdict(bench),
+        "urdf": hashlib.sha256(URDF_PATH.read_bytes()).hexdigest(),
+        "srdf": hashlib.sha256(SRDF_PATH.read_bytes()).hexdigest(),
+        "versions": {"casadi": ca.__version__, "pinocchio": pin.__version__,
+                     "coal": coal.__version__, "numpy": np.__version__},
+        "source": _source_digest(),
+    }
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:24]
+
+
+def write_json(path: Path, obj: dict) -> None:
+    """Atomic JSON write."""
+    with atomic_file(path, "w") as f:
+        json.dump(obj, f, indent=2)
+        f.write("\n")
+
+
+def build_pool(config: CandidatesConfig, out_dir: str | Path, bench: Bench | None = None,
+               workers: int | None = None, use_cache: bool = True,
+               progress: bool = True) -> tuple[Pool, dict]:
+    """The pool of ``config`` in ``out_dir`` (pool.npz + pool_stats.json), from the cache if there.
+
+    Returns:
+        The pool and its statistics, with ``cache`` ("hit", "miss" or "off") and ``cache_key``.
+    """
+    bench = bench or Bench()
+    out_dir = Path(out_dir)
+    key = pool_key(config, bench)
+    entry = cache_root() / "candidates" / key
+    if use_cache and (entry / POOL_FILE).is_file() and (entry / STATS_FILE).is_file():
+        pool = load_pool(entry / POOL_FILE)
+        stats = json.loads((entry / STATS_FILE).read_text())
+        stats["cache"] = "hit"
+    else:
+        checkpoint = entry / CHECKPOINT_FILE if use_cache else None
+        pool, stats = generate_pool(config, bench, workers, progress, checkpoint)
+        stats["cache_key"] = key
+        if use_cache:
+            save_pool(entry / POOL_FILE, pool)
+            write_json(entry / STATS_FILE, stats)
+            checkpoint.unlink(missing_ok=True)
+        stats["cache"] = "miss" if use_cache else "off"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    save_pool(out_dir / POOL_FILE, pool)
+    write_json(out_dir / STATS_FILE, stats)
+    return pool, stats

@@ -1,0 +1,102 @@
+"""What a candidate pool is asked to be: sizes, table targets, margins, solver limits, seed."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from planecal.errors import PlanecalError
+from planecal.models import CHAIN_NAMES, Bench
+from planecal.settings import within
+from planecal.sim.candidates.attempt import AttemptSettings
+from planecal.sim.candidates.posture_ik import IKSettings
+
+IK_TORQUE_HEADROOM = 0.02
+"""How much tighter [effort ratio] the IK bounds the arm torques than the check after it: IPOPT
+stops within its tolerances, and the check recomputes them with Pinocchio."""
+
+
+@dataclass(frozen=True)
+class CandidatesConfig:
+    """The ``[candidates]`` table of a scenario (defaults: the paper's sizes).
+
+    Attributes:
+        per_chain: candidates wanted per chain (the paper: 1500).
+        chains: chains to generate ("left", "right").
+        target_grid: (n_x, n_y) table targets per chain (the paper: 18 per chain).
+        target_margin_m: distance [m] kept between targets and the table's front/back edges.
+        target_lateral_m: lateral range [m] of a chain's targets in the plane frame, positive
+            towards the chain's own side (mirrored for the right chain).
+        yaw_range_deg: allowed contact-frame yaw [deg] about the table normal; [-180, 180] is free.
+        joint_margin_rad: distance [rad] kept from every joint limit.
+        com_margin_m: distance [m] of the CoM projection inside the support polygon.
+        min_clearance_m: smallest distance [m] between bodies, and to the table (fingertips of
+            the touching hand excepted).
+        max_torque_ratio: largest static gravity torque of the touching arm's joints over their
+            URDF effort limits (checked after the IK; the IK itself bounds it
+            ``IK_TORQUE_HEADROOM`` tighter).
+        max_iterations: IPOPT iteration limit per solve.
+        solve_time_budget_s: IPOPT wall-time limit per solve [s].
+        max_attempts_factor: a target stops after this many times its quota of attempts.
+        probe_attempts: a target whose first this-many attempts all fail is unreachable.
+        seed: root seed; each attempt draws from (seed, chain, target, attempt index).
+    """
+
+    per_chain: int = field(default=1500, metadata=within(1, 10**6))
+    chains: tuple[str, ...] = CHAIN_NAMES
+    target_grid: tuple[int, int] = field(default=(3, 6), metadata=within(1, 100))
+    target_margin_m: float = field(default=0.06, metadata=within(0.0, 1.0))
+    target_lateral_m: tuple[float, float] = field(
+        default=(-0.25, 0.54), metadata={**within(-2.0, 2.0), "ordered": True})
+    yaw_range_deg: tuple[float, float] = field(
+        default=(-180.0, 180.0), metadata={**within(-180.0, 180.0), "ordered": True})
+    joint_margin_rad: float = field(default=0.05, metadata=within(0.0, 0.5))
+    com_margin_m: float = field(default=0.03, metadata=within(0.0, 0.2))
+    min_clearance_m: float = field(default=0.005, metadata=within(0.0, 0.1))
+    max_torque_ratio: float = field(default=0.85, metadata=within(0.05, 1.0))
+    max_iterations: int = field(default=40, metadata=within(1, 100000))
+    solve_time_budget_s: float = field(default=0.5, metadata=within(1e-3, 600.0))
+    max_attempts_factor: float = field(default=8.0, metadata=within(1.0, 1e4))
+    probe_attempts: int = field(default=24, metadata=within(1, 10**6))
+    seed: int = field(default=0, metadata=within(0, 2**32 - 1))
+
+    def attempt_settings(self) -> AttemptSettings:
+        return AttemptSettings(
+            ik=IKSettings(joint_margin_rad=self.joint_margin_rad, com_margin_m=self.com_margin_m,
+                          yaw_range_rad=tuple(np.deg2rad(self.yaw_range_deg)),
+                          max_iterations=self.max_iterations,
+                          time_budget_s=self.solve_time_budget_s,
+                          max_torque_ratio=self.max_torque_ratio - IK_TORQUE_HEADROOM),
+            min_clearance_m=self.min_clearance_m, max_torque_ratio=self.max_torque_ratio)
+
+    def chain_targets(self, side: str, bench: Bench | None = None) -> np.ndarray:
+        """(T, 2) targets [m] of one chain in the table-plane frame, a grid (x-major)."""
+        table = (bench or Bench()).table
+        hx = table.size_xy_m[0] / 2 - self.target_margin_m
+        lo, hi = self.target_lateral_m
+        if hx < 0 or max(abs(lo), abs(hi)) > table.size_xy_m[1] / 2:
+            raise PlanecalError(f"targets do not fit the {table.size_xy_m} m table: margin "
+                                f"{self.target_margin_m} m, lateral range {lo}..{hi} m")
+        n_x, n_y = self.target_grid
+        xs = np.linspace(-hx, hx, n_x) if n_x > 1 else np.zeros(1)
+        ys = np.linspace(lo, hi, n_y) if n_y > 1 else np.array([0.5 * (lo + hi)])
+        sign = 1.0 if side == "left" else -1.0
+        return np.array([(x, sign * y) for x in xs for y in ys])
+
+    def quotas(self) -> list[int]:
+        """Candidates wanted from each target of a chain (the remainder goes to the first)."""
+        n_t = self.target_grid[0] * self.target_grid[1]
+        base, extra = divmod(self.per_chain, n_t)
+        return [base + (1 if t < extra else 0) for t in range(n_t)]
+
+    def max_attempts(self, quota: int) -> int:
+        return max(self.probe_attempts, math.ceil(self.max_attempts_factor * quota))
+
+    def to_json_dict(self) -> dict:
+        d = asdict(self)
+        d["chains"], d["target_grid"] = list(self.chains), list(self.target_grid)
+        d["target_lateral_m"], d["yaw_range_deg"] = (list(self.target_lateral_m),
+                                                     list(self.yaw_range_deg))
+        return d

@@ -1,0 +1,86 @@
+"""The support polygon of TALOS standing on both feet, for the quasi-static balance constraint.
+
+Each footprint is the bottom of the ankle link's collision hull (its vertices within 5 mm of the
+sole plane), placed at the bench's standing sole placement; the support polygon is the convex hull
+of both footprints on the floor.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from planecal.models import Bench, get_chain
+from planecal.sim.candidates.collision import convex_geometry, free_flyer_model
+
+_SOLE_SLAB_M = 0.005
+"""Hull vertices this close to the lowest one count as the footprint."""
+SIMPLIFY_TOLERANCE_M = 0.003
+"""Corners cut off by `SupportPolygon.simplified` lie within this distance of the new edge."""
+
+
+@dataclass(frozen=True)
+class SupportPolygon:
+    """Convex support polygon on the floor, as halfplanes ``normals @ xy <= offsets``.
+
+    Attributes:
+        vertices_xy_m: (V, 2) polygon corners [m] in the world, counter-clockwise.
+        normals: (E, 2) unit outward edge normals.
+        offsets: (E,) edge offsets [m].
+    """
+
+    vertices_xy_m: np.ndarray
+    normals: np.ndarray
+    offsets: np.ndarray
+
+    def margin_m(self, xy_m: np.ndarray) -> np.ndarray:
+        """Signed distance [m] of points (..., 2) to the boundary: > 0 inside."""
+        xy = np.asarray(xy_m, dtype=float)
+        return np.min(self.offsets - xy @ self.normals.T, axis=-1)
+
+    def simplified(self, tolerance_m: float = SIMPLIFY_TOLERANCE_M) -> SupportPolygon:
+        """A polygon inside this one with fewer edges (fewer IK constraints): corners whose
+        height over the chord of their neighbours is below ``tolerance_m`` are cut off."""
+        V = self.vertices_xy_m.copy()
+        while len(V) > 3:
+            prev, nxt = np.roll(V, 1, axis=0), np.roll(V, -1, axis=0)
+            chord = nxt - prev
+            cross = chord[:, 0] * (V - prev)[:, 1] - chord[:, 1] * (V - prev)[:, 0]
+            height = np.abs(cross) / np.linalg.norm(chord, axis=1)
+            k = int(np.argmin(height))
+            if height[k] >= tolerance_m:
+                break
+            V = np.delete(V, k, axis=0)
+        return polygon_from_vertices(V)
+
+
+def polygon_from_vertices(V: np.ndarray) -> SupportPolygon:
+    """Halfplanes of a convex polygon given by counter-clockwise vertices (V, 2) [m]."""
+    edge = np.roll(V, -1, axis=0) - V
+    normals = np.column_stack([edge[:, 1], -edge[:, 0]]) / np.linalg.norm(edge, axis=1)[:, None]
+    return SupportPolygon(V.copy(), normals, np.einsum("ij,ij->i", normals, V))
+
+
+def footprint_in_sole(side: str) -> np.ndarray:
+    """(K, 2) footprint corners [m] of one foot in its sole frame."""
+    chain = get_chain(side)
+    model = free_flyer_model()
+    sole = model.frames[model.getFrameId(chain.foot_frame)]
+    link = model.frames[model.getFrameId(f"leg_{side}_6_link")]
+    T = (sole.placement.inverse() * link.placement).homogeneous
+    P = convex_geometry(f"leg_{side}_6_link") @ T[:3, :3].T + T[:3, 3]
+    low = P[P[:, 2] < P[:, 2].min() + _SOLE_SLAB_M, :2]
+    return low[ConvexHull(low).vertices]
+
+
+def support_polygon(bench: Bench | None = None) -> SupportPolygon:
+    """Support polygon of both feet at the bench's standing placements."""
+    bench = bench or Bench()
+    pts = []
+    for side in ("left", "right"):
+        F = bench.foot_in_world(side)
+        pts.append(footprint_in_sole(side) @ F[:2, :2].T + F[:2, 3])
+    pts = np.vstack(pts)
+    return polygon_from_vertices(pts[ConvexHull(pts).vertices])

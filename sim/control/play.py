@@ -1,0 +1,155 @@
+"""Entry points of the virtual experiment: plan goals on the table, play contacts, hold postures.
+
+Goal postures are whole-body configurations of the planning model whose contact frame lies on
+the nominal table (they can come from the candidate pool or from `plan_goal`). The approach pose
+lifts the hand along the nominal plane normal, planned with the same model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import NamedTuple
+
+import numpy as np
+import pinocchio as pin
+
+from planecal.models import get_chain
+from planecal.models.lie import rot_z, transform
+from planecal.sim.control.contact import ContactEpisode
+from planecal.sim.control.contact_result import ContactResult, TimeSeries
+from planecal.sim.ik.types import IKSolution
+from planecal.sim.options import ContactOptions
+from planecal.sim.robot.sim_robot import SimRobot
+
+MAX_TORQUE_RATIO = 1.0
+"""Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
+approach posture may need (above it the servo saturates and the arm sags)."""
+APPROACH_TOL = (1e-4, 1e-3)
+"""Accuracy ([m], [rad]) the approach pose needs: it only has to be above the goal."""
+
+Goal = np.ndarray | Mapping[str, float]
+"""A planning configuration (nq,) or joint angles [rad] by name (base from the left sole)."""
+
+
+class TableTarget(NamedTuple):
+    """A point of the table top and a preferred gripper yaw, in the nominal plane frame."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+
+def target_pose(robot: SimRobot, target: TableTarget) -> np.ndarray:
+    """4x4 nominal contact-frame pose in the world for a table target."""
+    P = robot.planning.bench.table.plane_in_world()
+    return P @ transform(rot_z(target.yaw_rad), [target.x_m, target.y_m, 0.0])
+
+
+YAW_RETRIES_RAD = (0.0, 0.35, -0.35, 0.7, -0.7)
+"""Offsets [rad] of the preferred yaw tried in turn when the whole-body IK does not converge
+(the yaw about the normal is a preference, the target is the point)."""
+
+
+def plan_goal(robot: SimRobot, side: str, target: TableTarget,
+              q_init: np.ndarray | None = None) -> IKSolution:
+    """Whole-body posture (planning model) putting the contact frame on ``target``."""
+    q_init = robot.standing_configuration() if q_init is None else q_init
+    for warm in (False, True):
+        for dyaw in YAW_RETRIES_RAD:
+            pose = target_pose(robot, target._replace(yaw_rad=target.yaw_rad + dyaw))
+            start = _nominal_soles_solution(robot, side, pose, q_init) if warm else q_init
+            if start is None:
+                continue
+            sol = robot.ik.solve(side, pose, start)
+            if sol.converged and robot.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
+                return sol
+    return sol
+
+
+def _nominal_soles_solution(robot: SimRobot, side: str, pose: np.ndarray,
+                            q_init: np.ndarray) -> np.ndarray | None:
+    """The goal solved with the soles at the bench's standing placements: a warm start for
+    the soles the controller really holds (`SimRobot.track_closure`), from which the solve
+    from ``q_init`` can diverge (hundreds of mm off after 100 iterations, seen on 1 target in
+    40) where this converges."""
+    held = [T for _, T in robot.ik.feet]
+    try:
+        for s in ("left", "right"):
+            robot.ik.set_foot_target(s, pin.SE3(robot.planning.bench.foot_in_world(s)))
+        sol = robot.ik.solve(side, pose, q_init)
+    finally:
+        for s, T in zip(("left", "right"), held):
+            robot.ik.set_foot_target(s, T)
+    return sol.q if sol.converged else None
+
+
+def goal_configuration(robot: SimRobot, goal: Goal) -> np.ndarray:
+    """The planning configuration of a goal given either way."""
+    if isinstance(goal, Mapping):
+        return robot.planning.configuration(goal, robot.planning.base_from_foot(goal))
+    q = np.asarray(goal, dtype=float)
+    if q.shape != (robot.planning.nq,):
+        from planecal.errors import PlanecalError
+
+        raise PlanecalError(f"a goal configuration has {robot.planning.nq} values (base xyz + "
+                            f"quat xyzw + 32 joints); got shape {q.shape}")
+    return q
+
+
+def _failure(side: str, reason: str, detail: str) -> ContactResult:
+    return ContactResult(False, reason, detail, side, None, None, None, None, 0.0, 0.0,
+                         TimeSeries().frozen())
+
+
+def play_contact(robot: SimRobot, side: str, goal: Goal,
+                 options: ContactOptions | None = None) -> ContactResult:
+    """From the robot's current state, play one contact towards a goal posture.
+
+    Returns a failure (never raises) when the goal is outside the joint limits, when no
+    approach pose can be planned, or when any phase fails.
+    """
+    o = options or ContactOptions()
+    side = get_chain(side).side
+    q_goal = goal_configuration(robot, goal)
+    bad = robot.planning.out_of_limits(q_goal)
+    bad = [j for j in bad if not j.startswith("gripper")]
+    if bad:
+        return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}")
+    with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
+        return _play_admitted(robot, side, q_goal, o)
+
+
+def _play_admitted(robot: SimRobot, side: str, q_goal: np.ndarray,
+                   o: ContactOptions) -> ContactResult:
+    T_goal = robot.planning.contact_pose(q_goal, side)
+    n = robot.planning.bench.table.plane_in_world()[:3, 2]
+    for fraction in (1.0, 0.75, 0.5):  # lower transfer poses when the arm cannot reach higher
+        height = max(o.approach_height_m, fraction * o.transfer_height_m)
+        T_app = T_goal.copy()
+        T_app[:3, 3] += height * n
+        app = robot.ik.solve(side, T_app, q_goal, tol_m=APPROACH_TOL[0],
+                             tol_rad=APPROACH_TOL[1])
+        if app.converged and robot.ik.torque_ratio(app.q, side) <= MAX_TORQUE_RATIO:
+            break
+    if not app.converged:
+        return _failure(side, "unreachable", f"no approach pose {1e3 * height:.0f}"
+                        f" mm above the goal (error {1e3 * app.position_error_m:.2f} mm)")
+    for label, q in (("goal", q_goal), ("approach", app.q)):
+        ratio = robot.ik.torque_ratio(q, side)
+        if ratio > MAX_TORQUE_RATIO:
+            return _failure(side, "torque_limit", f"the {label} posture needs {100 * ratio:.0f} %"
+                                                  f" of an arm joint's effort limit")
+    if robot.q_ref is None:
+        robot.stand()
+    return ContactEpisode(robot, side, o).run(q_goal, app.q)
+
+
+def play_target(robot: SimRobot, side: str, target: TableTarget,
+                options: ContactOptions | None = None) -> ContactResult:
+    """Plan a goal on a table target with the planning model, then play it."""
+    sol = plan_goal(robot, side, target)
+    if not sol.converged:
+        return _failure(side, "unreachable", f"target ({target.x_m:.3f}, {target.y_m:.3f}) m: "
+                        f"planning error {1e3 * sol.position_error_m:.2f} mm, tilt "
+                        f"{np.degrees(sol.tilt_error_rad):.3f} deg")
+    return play_contact(robot, side, sol.q, options)

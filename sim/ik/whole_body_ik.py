@@ -1,0 +1,332 @@
+"""Whole-body differential IK with both soles held: contact-frame, CoM and posture tasks.
+
+One step solves a small equality-constrained least-squares problem on the velocity ``v`` (a
+displacement over one step, integrated with ``pin.integrate``):
+
+    min  sum_k ||W_k (J_k v - e_k)||^2 + w_p ||v_j - (q_ref - q)_j||^2 + sum_i mu_i v_i^2
+    s.t. J_sole v = log6(T_sole^-1 T_sole*)   for both soles (hard)
+         lower - q <= v_j <= upper - q        (joint limits, with a margin)
+
+Only the joints of the ``active`` set move (both legs and the base always, so that the feet stay
+put; torso and one arm by default); the others keep their angles. Joint limits are handled by an
+active set that fixes the violating joints at their bound and solves again. The same step serves
+two uses: Gauss-Newton iterations to a goal pose (`WholeBodyIK.solve`) and velocity-level
+tracking of Cartesian admittance references (`WholeBodyIK.step`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import pinocchio as pin
+
+from planecal.models import get_chain
+from planecal.models.statics import arm_torque_ratio
+from planecal.sim.ik.kkt import bounded_kkt, clamped
+from planecal.sim.ik.planning_model import PlanningModel
+from planecal.sim.ik.types import IKOptions, IKSolution, Task
+
+
+def contact_error(T_current: pin.SE3 | np.ndarray, T_target: pin.SE3 | np.ndarray) -> np.ndarray:
+    """log6 of the target in the current frame: (linear [m], angular [rad]) in the local frame."""
+    cur = T_current if isinstance(T_current, pin.SE3) else pin.SE3(T_current)
+    tgt = T_target if isinstance(T_target, pin.SE3) else pin.SE3(T_target)
+    return pin.log6(cur.actInv(tgt)).vector
+
+
+class WholeBodyIK:
+    """Differential IK on a `PlanningModel` with both soles fixed at the bench's standing pose.
+
+    Args:
+        robot: the planning model (nominal or calibrated).
+        options: weights and limits.
+    """
+
+    def __init__(self, robot: PlanningModel, options: IKOptions | None = None):
+        self.robot = robot
+        self.options = o = options or IKOptions()
+        self.feet = [[robot.frame_id(get_chain(s).foot_frame),
+                      pin.SE3(robot.bench.foot_in_world(s))] for s in ("left", "right")]
+        """[frame id, target] of each sole; the right target may be moved (`set_foot_target`)."""
+        self.com_target_xy = np.mean([T.translation[:2] for _, T in self.feet], axis=0)
+        n = robot.nv
+        self._damping = np.full(n, o.damping)
+        self._posture_w2 = np.zeros(n)
+        self._lower = np.full(n, -np.inf)
+        self._upper = np.full(n, np.inf)
+        for j in robot.joint_names:
+            iv, iq = robot.idx_v(j), robot.idx_q(j)
+            body = j.startswith(("leg_", "torso_"))
+            self._damping[iv] += o.leg_damping if j.startswith("leg_") else 0.0
+            self._posture_w2[iv] = (o.body_posture_weight if body else o.arm_posture_weight) ** 2
+            self._lower[iv] = robot.lower[iq] + o.limit_margin_rad
+            self._upper[iv] = robot.upper[iq] - o.limit_margin_rad
+            if j.startswith("leg_") and j.endswith("_4_joint"):
+                self._lower[iv] = max(self._lower[iv], o.min_knee_rad)
+            if j.startswith("arm_") and j.endswith("_4_joint"):
+                self._upper[iv] = min(self._upper[iv], -o.min_elbow_rad)
+            if j.startswith("leg_") and j.endswith(("_1_joint", "_2_joint")):
+                self._lower[iv] = max(self._lower[iv], -o.hip_twist_rad)
+                self._upper[iv] = min(self._upper[iv], o.hip_twist_rad)
+            if j.startswith("arm_") and j.endswith("_1_joint"):
+                self._lower[iv] = max(self._lower[iv], -o.shoulder_yaw_rad)
+                self._upper[iv] = min(self._upper[iv], o.shoulder_yaw_rad)
+        self._damping[:6] += o.leg_damping
+        self._com_box = np.asarray(o.com_box_m, dtype=float)
+        self._q_of_v = np.r_[np.full(6, -1), [robot.idx_q(j) for j in robot.joint_names]]
+        self._arm_v = {s: np.array([robot.idx_v(f"arm_{s}_{i}_joint") for i in range(1, 8)])
+                       for s in ("left", "right")}
+        self.last_scale = 1.0
+        """Factor the last `step` was scaled down by to respect the step bound."""
+        self._active_cache: dict[bytes, tuple] = {}
+
+    @contextlib.contextmanager
+    def admitting(self, q: np.ndarray, com_margin_m: float = 0.005):
+        """Within the block, widen the IK's comfort bounds (knee and elbow flexion, hip twist,
+        the CoM box) just enough to contain posture ``q``, never past the joint limits.
+
+        The comfort bounds keep the IK's own goals away from self-collisions and singular
+        limbs; a goal posture that comes from elsewhere (the candidate pool, checked for
+        collisions and balance) may lie outside them, and its approach pose must not be refused
+        for it.
+        """
+        r = self.robot
+        saved = self._lower.copy(), self._upper.copy(), self._com_box.copy()
+        for j in r.joint_names:
+            iv, v = r.idx_v(j), q[r.idx_q(j)]
+            lo, hi = r.lower[r.idx_q(j)], r.upper[r.idx_q(j)]
+            self._lower[iv] = min(self._lower[iv], max(v, lo))
+            self._upper[iv] = max(self._upper[iv], min(v, hi))
+        pin.centerOfMass(r.model, r.data, q)
+        offset = np.abs(r.data.com[0][:2] - self.com_target_xy) + com_margin_m
+        self._com_box = np.maximum(self._com_box, offset)
+        self._active_cache.clear()
+        try:
+            yield self
+        finally:
+            self._lower, self._upper, self._com_box = saved
+            self._active_cache.clear()
+
+    def set_foot_target(self, side: str, T_world_sole: pin.SE3) -> None:
+        """Move where the IK holds one sole (default: the bench's standing placement)."""
+        self.feet[("left", "right").index(get_chain(side).side)][1] = T_world_sole
+
+    def active_indices(self, side: str, joints: tuple[str, ...] | None = None) -> np.ndarray:
+        """Velocity indices that move: base, both legs, torso and the ``side`` arm by default."""
+        if joints is None:
+            joints = tuple(j for j in self.robot.joint_names if j.startswith(("leg_", "torso_")))
+            joints += tuple(f"arm_{side}_{i}_joint" for i in range(1, 8))
+        return np.unique(np.r_[np.arange(6), [self.robot.idx_v(j) for j in joints]])
+
+    # ---- tasks ---------------------------------------------------------------------------
+
+    def foot_constraints(self, max_step: tuple[float, float] | None = None
+                         ) -> tuple[np.ndarray, np.ndarray]:
+        """(12, nv) sole Jacobians and (12,) errors (``forward(q, jacobians=True)`` first).
+
+        Args:
+            max_step: largest correction ([m], [rad]) asked of one step, so that a moved sole
+                target is reached smoothly rather than in one jump of the legs.
+        """
+        m, d = self.robot.model, self.robot.data
+        A = np.empty((12, self.robot.nv))
+        for k, (fid, _) in enumerate(self.feet):
+            A[6 * k:6 * k + 6] = pin.getFrameJacobian(m, d, fid, pin.LOCAL)
+        errors = [contact_error(d.oMf[fid], T) for fid, T in self.feet]
+        if max_step is not None:
+            errors = [clamped(e, *max_step) for e in errors]
+        return A, np.concatenate(errors)
+
+    def frame_task(self, frame_id: int, e_local: np.ndarray, w: np.ndarray) -> Task:
+        """Task moving a frame by the local twist ``e_local`` (linear, angular) [m, rad]."""
+        J = pin.getFrameJacobian(self.robot.model, self.robot.data, frame_id, pin.LOCAL)
+        return Task(J, np.asarray(e_local, dtype=float), np.asarray(w, dtype=float))
+
+    def contact_weights(self) -> np.ndarray:
+        o = self.options
+        return np.array([o.position_weight] * 3 + [o.tilt_weight] * 2 + [o.yaw_weight])
+
+    def com_task(self, q: np.ndarray) -> Task:
+        """Bring the CoM ground projection back into its box (no pull inside it)."""
+        m, d = self.robot.model, self.robot.data
+        J = pin.jacobianCenterOfMass(m, d, q, False)
+        e = self.com_error(d.com[0][:2])
+        return Task(J[:2], e, np.full(2, self.options.com_weight))
+
+    def torque_task(self, q: np.ndarray, side: str) -> Task:
+        """Keep the arm's gravity torques under ``max_torque_ratio`` of their effort limits.
+
+        Call before ``forward(q, jacobians=True)``: the gravity derivatives reuse ``data``.
+        """
+        m, d = self.robot.model, self.robot.data
+        idx = self._arm_v[side]
+        eff = m.effortLimit[idx]
+        g = pin.computeGeneralizedGravity(m, d, q)[idx] / eff
+        dg = pin.computeGeneralizedGravityDerivatives(m, d, q)[idx] / eff[:, None]
+        r = self.options.max_torque_ratio
+        return Task(dg, np.clip(g, -r, r) - g, np.full(len(idx), self.options.torque_weight))
+
+    def torque_ratio(self, q: np.ndarray, side: str) -> float:
+        """Largest gravity torque of the ``side`` arm as a fraction of its effort limit."""
+        return arm_torque_ratio(self.robot.model, self.robot.data, q, side)
+
+    def com_error(self, com_xy: np.ndarray) -> np.ndarray:
+        """(2,) displacement [m] that brings ``com_xy`` into the CoM box."""
+        box = self._com_box  # np.minimum/maximum: np.clip's values, without its overhead
+        return np.minimum(np.maximum(com_xy, self.com_target_xy - box),
+                          self.com_target_xy + box) - com_xy
+
+    # ---- solve ---------------------------------------------------------------------------
+
+    def step(self, q: np.ndarray, tasks: list[Task], active: np.ndarray,
+             q_posture: np.ndarray | None = None, posture_weight: float | None = None,
+             jacobians_ready: bool = False, max_step_rad: float | None = None,
+             leg_damping: bool = True, hard: Task | None = None,
+             max_foot_step: tuple[float, float] | None = None) -> np.ndarray:
+        """One constrained least-squares step: the displacement ``v`` (nv,) to integrate.
+
+        Args:
+            q: current configuration (nq,).
+            tasks: weighted tasks (contact frame, CoM, ...).
+            active: velocity indices allowed to move (`active_indices`).
+            q_posture: posture to pull towards (None: no pull, damping only).
+            posture_weight: one weight [1/rad] for all joints instead of the options' ones.
+            jacobians_ready: ``robot.forward(q, jacobians=True)`` was already called.
+            max_step_rad: largest joint displacement [rad] (default: the options'); the whole
+                step is scaled down to it, so the task direction is kept.
+            leg_damping: add the options' leg damping (off for Gauss-Newton polishing, where
+                it would only slow the convergence).
+            hard: rows ``J v = e`` to meet exactly, like the soles (its weights are ignored).
+            max_foot_step: largest sole correction ([m], [rad]) of the step (default: all).
+        """
+        r, o = self.robot, self.options
+        if not jacobians_ready:
+            r.forward(q, jacobians=True)
+        A, b = self.foot_constraints(max_foot_step)
+        if hard is not None:
+            A, b = np.vstack((A, hard.J)), np.concatenate((b, hard.e))
+        qa, joint, lower, upper, damp, w2_posture = self._active_data(active)
+        err2 = sum(float(((t.w * t.e) ** 2).sum()) for t in tasks)
+        damping = damp if leg_damping else np.full(len(active), o.damping)
+        na = len(active)
+        H = np.zeros((na, na))
+        diagonal = H.reshape(-1)[::na + 1]  # a view: np.diag / diag_indices cost ~10 us each
+        diagonal[:] = damping + o.lm_damping * err2
+        g = np.zeros(na)
+        for t in tasks:
+            Ja = t.J[:, active]
+            Jw = Ja * (t.w**2)[:, None]
+            H += Ja.T @ Jw
+            g += Jw.T @ t.e
+        if q_posture is not None:
+            w2 = w2_posture if posture_weight is None else np.where(joint, posture_weight**2, 0.0)
+            diagonal += w2
+            g += w2 * pin.difference(r.model, q, q_posture)[active]
+        lo, hi = lower.copy(), upper.copy()
+        qj = q[qa[joint]]
+        lo[joint] -= qj
+        hi[joint] -= qj
+        # a joint already outside its margin may only move back inside
+        lo, hi = np.minimum(lo, 0.0), np.maximum(hi, 0.0)
+        va = bounded_kkt(H, g, A[:, active], b, lo, hi)
+        peak = np.abs(va[joint]).max()
+        cap = o.max_step_rad if max_step_rad is None else max_step_rad
+        self.last_scale = min(1.0, cap / peak) if peak > 0 else 1.0
+        va *= self.last_scale
+        v = np.zeros(r.nv)
+        v[active] = va
+        return v
+
+    def _active_data(self, active: np.ndarray) -> tuple:
+        """Per-active-set slices of the bounds, damping and posture weights (cached: the
+        control loop uses the same few sets thousands of times)."""
+        key = active.tobytes()
+        data = self._active_cache.get(key)
+        if data is None:
+            qa = self._q_of_v[active]
+            data = (qa, qa >= 0, self._lower[active], self._upper[active],
+                    self._damping[active], self._posture_w2[active])
+            self._active_cache[key] = data
+        return data
+
+    def solve(self, side: str, T_world_contact: np.ndarray, q_init: np.ndarray,
+              max_iterations: int = 100, tol_m: float = 1e-7, tol_rad: float = 1e-6,
+              with_com: bool = True, active: np.ndarray | None = None) -> IKSolution:
+        """Gauss-Newton to a contact-frame pose (yaw as a preference), soles held.
+
+        Convergence is on position and tilt (the plane equations and the target point); the
+        yaw about the normal is only a preference, reported in `IKSolution.yaw_error_rad`.
+        The CoM ground projection is kept in its box throughout (``with_com``); the first
+        (shaping) iterations also pull the posture towards ``q_init``, the last ones polish the
+        contact and the CoM without it. The arm's gravity torques are pushed under their
+        bound all along (a soft task: it gives way where the target needs the torque).
+        """
+        r, o = self.robot, self.options
+        fid = r.frame_id(get_chain(side).contact_frame)
+        active = self.active_indices(side) if active is None else active
+        target = pin.SE3(T_world_contact)
+        q = q_init.copy()
+        w = self.contact_weights()
+        polish_from = max_iterations - o.polish_iterations
+        it = 0
+        for it in range(1, max_iterations + 1):
+            shaping = it < polish_from
+            torque = self.torque_task(q, side)
+            r.forward(q, jacobians=True)
+            e_full = contact_error(r.data.oMf[fid], target)
+            e = clamped(e_full, o.max_task_step_m, o.max_task_step_rad)
+            contact = self.frame_task(fid, e, w)
+            com = [self.com_task(q)] if with_com else []
+            err = max(np.abs(e_full[:5]).max(), np.abs(com[0].e).max() if with_com else 0.0)
+            if not shaping and err < 1e-13:
+                break
+            if shaping:
+                v = self.step(q, [contact, torque, *com], active, q_init, jacobians_ready=True)
+            else:  # position and tilt exact; yaw, CoM and torques as well as they can be,
+                # then (last iterations) nothing else, so that Gauss-Newton converges
+                soft = [Task(contact.J[5:], contact.e[5:], contact.w[5:]), torque, *com] \
+                    if it < polish_from + o.polish_iterations // 2 else com
+                v = self.step(q, soft, active, None, jacobians_ready=True, leg_damping=False,
+                              hard=Task(contact.J[:5], contact.e[:5], w[:5]))
+            q = pin.integrate(r.model, q, v)
+            if shaping and (np.abs(v).max() < 1e-3 or it >= o.shaping_iterations):
+                polish_from = it + 1
+        sol = self.evaluate(side, T_world_contact, q)
+        pin.centerOfMass(r.model, r.data, q)
+        balanced = not with_com or np.abs(self.com_error(r.data.com[0][:2])).max() < 1e-4
+        converged = sol.position_error_m < tol_m and sol.tilt_error_rad < tol_rad \
+            and sol.foot_error_m < tol_m and balanced and not self.out_of_bounds(q)
+        return sol._replace(converged=converged, iterations=it)
+
+    def project(self, q: np.ndarray, iterations: int = 20) -> np.ndarray:
+        """The configuration nearest ``q`` (legs and base moving) with both soles in place."""
+        r = self.robot
+        active = self.active_indices("left", tuple(j for j in r.joint_names
+                                                   if j.startswith("leg_")))
+        q0, q = q.copy(), q.copy()
+        for _ in range(iterations):
+            v = self.step(q, [], active, q0, posture_weight=1.0)
+            q = pin.integrate(r.model, q, v)
+            if np.abs(v).max() < 1e-13:
+                break
+        return q
+
+    def out_of_bounds(self, q: np.ndarray) -> list[str]:
+        """Joints outside the IK's bounds (limits less the margin, knee flexion)."""
+        r = self.robot
+        return [j for j in r.joint_names if not j.startswith(("head", "gripper"))
+                and not (self._lower[r.idx_v(j)] - 1e-9 <= q[r.idx_q(j)]
+                         <= self._upper[r.idx_v(j)] + 1e-9)]
+
+    def evaluate(self, side: str, T_world_contact: np.ndarray, q: np.ndarray) -> IKSolution:
+        """Errors of configuration ``q`` against a contact target and the standing soles."""
+        r = self.robot
+        r.forward(q)
+        T = r.data.oMf[r.frame_id(get_chain(side).contact_frame)].homogeneous
+        e = contact_error(T, T_world_contact)
+        foot = max(np.abs(contact_error(r.data.oMf[fid], Tf)).max() for fid, Tf in self.feet)
+        z_t = T_world_contact[:3, 2]
+        tilt = float(np.arctan2(np.linalg.norm(np.cross(T[:3, 2], z_t)), T[:3, 2] @ z_t))
+        return IKSolution(q, False, float(np.linalg.norm(T[:3, 3] - T_world_contact[:3, 3])),
+                          tilt, float(abs(e[5])), float(foot), 0)

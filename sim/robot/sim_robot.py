@@ -1,0 +1,173 @@
+"""The simulated robot as its controller sees it: servos, encoders, F/T sensors, one model.
+
+`SimRobot` joins the physical scene (the truth, hidden) with the controller's side: a planning
+model (nominal unless told otherwise), its whole-body IK, the joint servos, and the last
+commanded reference configuration, so that consecutive motions start where the last one ended.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from planecal.models import get_chain
+from planecal.sim.ik.planning_model import PlanningModel
+from planecal.sim.ik.types import IKOptions
+from planecal.sim.ik.whole_body_ik import WholeBodyIK
+from planecal.sim.robot.servo import JointServo
+from planecal.sim.world.scene import Scene
+from planecal.sim.world.truth import pose_to_matrix
+
+CLOSURE_RATE = 0.05
+"""Low-pass fraction per control tick of the right-sole target taken from the encoders."""
+IDLE_ELBOW_RAD = -1.8
+"""Elbow angle [rad] of an idle arm: its hand rises to about 1.2 m, clear of the table."""
+
+
+class SimRobot:
+    """Controller-side access to a scene.
+
+    Args:
+        scene: the true robot and its world.
+        planning: the controller's model (default: nominal TALOS on the scene's bench).
+        ik_options: weights and limits of the whole-body IK.
+        level_base: take the left sole's tilt in the planning model from the base IMU
+            (`track_closure`), so that the planned CoM is the true one (off: the nominal
+            flat sole, and a true CoM centimetres off the planned one).
+    """
+
+    def __init__(self, scene: Scene, planning: PlanningModel | None = None,
+                 ik_options: IKOptions | None = None, level_base: bool = True):
+        self.scene = scene
+        self.planning = planning or PlanningModel(bench=scene.bench)
+        self.ik = WholeBodyIK(self.planning, ik_options)
+        self.servo = JointServo(scene, self.ik)
+        self.q_ref: np.ndarray | None = None
+        self.level_base = level_base
+        self._support: np.ndarray | None = None
+        self._soles = [self.planning.frame_id(get_chain(s).foot_frame) for s in ("left", "right")]
+        self._closure_data = self.planning.model.createData()
+        self._closure_q = self.planning.configuration({}, np.array([0, 0, 0, 0, 0, 0, 1.0]))
+        self._enc_iq = np.array([self.planning.idx_q(n) for n in scene.joint_names])
+        self._T_left_standing = pin.SE3(scene.bench.foot_in_world("left"))  # read-only use
+        self._base_body = scene.model.body("base_link").id
+
+    def support_polygon(self) -> np.ndarray:
+        """(k, 2) support polygon of the standing feet in the world [m] (cached)."""
+        if self._support is None:
+            from planecal.sim.world.geometry import support_polygon
+
+            self._support = support_polygon(self.scene)
+        return self._support
+
+    @property
+    def time_s(self) -> float:
+        return float(self.scene.data.time)
+
+    def command(self, q_ref: np.ndarray) -> None:
+        """Servo the joints to the planning configuration ``q_ref`` (kept as the reference)."""
+        self.q_ref = q_ref.copy()
+        self.servo.command(q_ref)
+
+    def step(self, n: int = 1) -> None:
+        mujoco.mj_step(self.scene.model, self.scene.data, nstep=n)
+
+    def encoders(self) -> np.ndarray:
+        """One sample of the 32 joint encoders [rad] (scene order): noise, then quantisation."""
+        sc = self.scene
+        q = sc.data.sensordata[sc.enc_adr].copy()
+        o = sc.options.encoders
+        if o.sigma_rad > 0:
+            q += sc.rng.normal(0.0, o.sigma_rad, size=q.shape)
+        if o.resolution_rad > 0:
+            q = np.round(q / o.resolution_rad) * o.resolution_rad
+        return q
+
+    def wrench(self, side: str) -> np.ndarray:
+        """Raw wrist F/T reading (force [N], torque [N m]) in the F/T frame: the wrench of the
+        arm on the hand (so it includes the hand's weight)."""
+        return np.concatenate((self.scene.sensor(f"{side}_ft_force"),
+                               self.scene.sensor(f"{side}_ft_torque")))
+
+    def encoder_configuration(self, encoders: np.ndarray) -> np.ndarray:
+        """Planning configuration with the encoder angles and the base from the left sole."""
+        joints = dict(zip(self.scene.joint_names, encoders))
+        return self.planning.configuration(joints, self.planning.base_from_foot(joints))
+
+    def standing_configuration(self) -> np.ndarray:
+        """Half-sitting with both elbows flexed (`IDLE_ELBOW_RAD`: an idle hand stays above the
+        table top whatever the torso does), both soles at their standing placements."""
+        joints = {f"arm_{s}_4_joint": IDLE_ELBOW_RAD for s in ("left", "right")}
+        q = self.planning.configuration(joints)
+        q[:7] = self.planning.base_from_foot(joints, "left")
+        return self.ik.project(q)
+
+    def stand(self, q_ref: np.ndarray | None = None, settle_s: float = 1.0) -> None:
+        """Place the true robot at ``q_ref`` (default: half-sitting) and let it settle under
+        the servos. The welds pull the right sole in (the true legs do not close on the
+        nominal angles); the controller then takes its right-sole target from the encoders
+        (`track_closure`) and settles again, without the legs fighting the floor."""
+        for s in ("left", "right"):
+            self.ik.set_foot_target(s, pin.SE3(self.scene.bench.foot_in_world(s)))
+        self.place(self.standing_configuration() if q_ref is None else q_ref)
+        n = int(round(0.5 * settle_s / self.scene.model.opt.timestep))
+        self.step(n)
+        self.track_closure(self.encoders(), rate=1.0)
+        self.servo.refresh()
+        self.command(self.ik.project(self.q_ref))
+        self.step(n)
+
+    def track_closure(self, encoders: np.ndarray, rate: float = CLOSURE_RATE) -> None:
+        """Hold the right sole, in the planning model, where the encoders say it is relative
+        to the left one. Both soles are fixed, so the measured legs close the true chain;
+        the planning model's legs close it somewhere else (its geometry is wrong), and
+        commanding its closure would make the leg servos fight the floor, up to their
+        effort limits. ``rate`` is the low-pass fraction applied per call."""
+        r = self.planning
+        q = self._closure_q
+        q[self._enc_iq] = encoders
+        d = self._closure_data  # its own data: the controller's stays at the reference
+        pin.framesForwardKinematics(r.model, d, q)
+        T_left = self._T_left_standing
+        if self.level_base:
+            T_left = self._tilted_left_sole(T_left, d.oMf[self._soles[0]])
+        T_lr = d.oMf[self._soles[0]].actInv(d.oMf[self._soles[1]])
+        for k, (side, target) in enumerate((("left", T_left), ("right", T_left * T_lr))):
+            old = self.ik.feet[k][1]
+            self.ik.set_foot_target(side, old * pin.exp6(rate * pin.log6(old.actInv(target))))
+
+    def _tilted_left_sole(self, T_left: pin.SE3, T_base_sole: pin.SE3) -> pin.SE3:
+        """Where the planning model must believe the left sole is (tilted about its own
+        origin) for its base to have the orientation the IMU reads. The true legs' rotation
+        errors tilt the whole standing robot by degrees (its CoM moves by centimetres): with
+        this belief the IK's CoM and hand tasks act in the true, level world."""
+        R_imu = self.base_orientation()
+        R_plan = T_left.rotation @ T_base_sole.rotation.T  # base, the sole where it should be
+        return pin.SE3(R_imu @ R_plan.T @ T_left.rotation, T_left.translation)
+
+    def base_orientation(self) -> np.ndarray:
+        """3x3 orientation of base_link in the world from its IMU (noise-free)."""
+        sc = self.scene
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, sc.data.xquat[self._base_body])
+        return R.reshape(3, 3)
+
+    def place(self, q_ref: np.ndarray) -> None:
+        """Teleport the true robot to the joints of ``q_ref`` (left sole at its standing
+        placement, true kinematics), at rest, with the servos holding ``q_ref``."""
+        sc = self.scene
+        m, d = sc.model, sc.data
+        mujoco.mj_resetData(m, d)
+        d.qpos[sc.qpos_adr] = self.servo.joint_references(q_ref)
+        d.qpos[3:7] = [1, 0, 0, 0]
+        mujoco.mj_kinematics(m, d)
+        b = m.body(get_chain("left").foot_frame).id
+        T_base_sole = pose_to_matrix(d.xpos[b], d.xquat[b])
+        T_world_base = sc.bench.foot_in_world("left") @ np.linalg.inv(T_base_sole)
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, np.ascontiguousarray(T_world_base[:3, :3]).ravel())
+        d.qpos[0:3], d.qpos[3:7] = T_world_base[:3, 3], quat
+        self.servo.refresh()
+        self.command(q_ref)
+        mujoco.mj_forward(m, d)
