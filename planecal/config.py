@@ -71,16 +71,34 @@ class BenchConfig:
 class SelectionConfig:
     """``[selection]``: which candidates each chain plays.
 
-    ``k_rule``: "full_pool" plays the fewest top-ranked postures whose O1 reaches the O1 of the
+    ``k_rule``: "predicted" (default) plays the fewest postures whose predicted error of the
+    calibrated model on unseen postures (`planecal.calib.design.prediction`) is at most
+    ``target_z_mm``, or, with no target (0), at most ``1 + floor_tolerance`` times the true
+    model's floor; "full_pool" the fewest top-ranked postures whose O1 reaches the O1 of the
     whole pool (the paper's "41"), "global" the IROC maximum of O1, "paper" the paper's literal
     first-decrease rule; each is capped at ``max_per_chain``.
+
+    ``method``: which k postures: "iroc" (the IROC ranking's top k, refined by DETMAX's
+    exchange from there when ``refine``), "detmax" (DETMAX best of ``detmax_restarts`` random
+    starts) or "random" (a seeded uniform k-subset): baselines at the same k.
+    ``replacement``: the candidate played when a contact fails: "largest_gain" (the one that
+    adds the most information to the contacts already played) or "next_ranked".
     """
 
     weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
-    k_rule: str = field(default="full_pool", metadata=one_of("full_pool", "global", "paper"))
+    k_rule: str = field(default="predicted",
+                        metadata=one_of("predicted", "full_pool", "global", "paper"))
     max_per_chain: int = field(default=41, metadata=within(1, 2000))
     detmax_restarts: int = field(default=10, metadata=within(0, 1000))
     efficiency: float = field(default=0.9999, metadata=within(0.5, 0.999999))
+    method: str = field(default="iroc", metadata=one_of("iroc", "detmax", "random"))
+    refine: bool = True
+    target_z_mm: float = field(default=0.0, metadata=within(0.0, 1000.0))
+    """Predicted mean |z| of the calibrated model on unseen postures to reach [mm]; 0: use
+    ``floor_tolerance``."""
+    floor_tolerance: float = field(default=0.5, metadata=within(0.01, 100.0))
+    replacement: str = field(default="largest_gain",
+                             metadata=one_of("largest_gain", "next_ranked"))
 
 
 @dataclass(frozen=True)

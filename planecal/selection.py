@@ -27,6 +27,7 @@ from planecal.calib.design.information import (
     check_identifiable,
 )
 from planecal.calib.design.iroc import IrocSelection, iroc
+from planecal.calib.model.noise import NoiseModel
 from planecal.errors import PlanecalError
 from planecal.models import CHAIN_NAMES
 from planecal.pool_file import PoolPostures
@@ -105,14 +106,21 @@ def model_and_base(sides: tuple[str, ...]):
     return model, analyse(model)
 
 
-def select_model(pool: PoolPostures, name: str, options: SelectionOptions = SelectionOptions(),
-                 progress=None) -> ModelSelection:
-    """Weights, IROC and DETMAX for one model of the pool ("left", "right" or "combined")."""
+def model_information(pool: PoolPostures, name: str, weighting: str = "gls",
+                      noise: NoiseModel | None = None) -> tuple[np.ndarray, CandidateInformation]:
+    """The pool rows of model ``name`` and their information (``noise``: the whitening's
+    noise model, default the selection's unit encoder noise)."""
     sides = CHAIN_NAMES if name == COMBINED else (name,)
     rows = np.flatnonzero(np.isin(pool.sides, sides))
     model, base = model_and_base(tuple(sides))
-    info = candidate_information(model, pool.q_chain[rows], pool.sides[rows], base=base,
-                                 weighting=options.weighting)
+    return rows, candidate_information(model, pool.q_chain[rows], pool.sides[rows], base=base,
+                                       weighting=weighting, noise=noise)
+
+
+def select_model(pool: PoolPostures, name: str, options: SelectionOptions = SelectionOptions(),
+                 progress=None) -> ModelSelection:
+    """Weights, IROC and DETMAX for one model of the pool ("left", "right" or "combined")."""
+    rows, info = model_information(pool, name, options.weighting)
     check_identifiable(info, what=f"the pool's {name} candidates")
     if info.n_candidates < info.min_postures:
         raise PlanecalError(f"{name}: {info.n_candidates} candidates give "

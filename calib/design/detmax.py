@@ -142,13 +142,19 @@ def _logdet3(A: np.ndarray) -> np.ndarray:
 
 
 def detmax_run(info: CandidateInformation, k: int, seed: int = 0,
-               max_excursion: int = DEFAULT_MAX_EXCURSION) -> DetmaxRun:
-    """One DETMAX search for a k-subset from a seeded uniformly random k-subset."""
+               max_excursion: int = DEFAULT_MAX_EXCURSION, start=None) -> DetmaxRun:
+    """One DETMAX search for a k-subset from a seeded uniformly random k-subset, or from the
+    k candidates ``start`` (then ``seed`` is unused)."""
     G = np.ascontiguousarray(info.G)
     n = G.shape[0]
-    rng = np.random.default_rng(seed)
     mask = np.zeros(n, dtype=bool)
-    mask[rng.choice(n, size=k, replace=False)] = True
+    if start is None:
+        mask[np.random.default_rng(seed).choice(n, size=k, replace=False)] = True
+    else:
+        mask[np.asarray(start, dtype=int)] = True
+        if mask.sum() != k:
+            raise PlanecalError(f"a DETMAX start needs {k} distinct candidates; got "
+                                f"{int(mask.sum())}")
     ridge = RIDGE * float(np.einsum("nia,nia->", G, G)) / (n * info.n_base)
     cur = _Design(G, mask, ridge)
     history = [info.o1(np.flatnonzero(cur.mask))]

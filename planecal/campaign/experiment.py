@@ -1,7 +1,8 @@
 """Play the selected postures on the true robot in MuJoCo, one contact at a time.
 
-Each chain plays its candidates in IROC ranking order until it has the wanted number of
-successful contacts (a failed one is replaced by the next-ranked candidate). Each contact
+Each chain plays its selected candidates, then replaces each failed contact by the candidate that
+adds the most information to the contacts that succeeded (or, as an option, by the next-ranked
+one), until it has the wanted number of successful contacts. Each contact
 starts from the standing robot with its own encoder-noise stream (seeded by the
 campaign seed, the chain and the pool row), so a contact's numbers do not depend on the ones
 played before it: an interrupted campaign resumed with ``--resume`` gives the same numbers as an
@@ -31,37 +32,74 @@ def contact_seed(seed: int, side: str, row: int) -> np.random.SeedSequence:
     return np.random.SeedSequence([seed, 0 if side == "left" else 1, row, 7])
 
 
-def play_ranked(robot, pool: Pool, ranked: dict[str, list[int]], wanted: dict[str, int],
-                work: WorkDir, seed: int, key: str, max_attempts_factor: float = 3.0,
-                contact_options=None, progress: Callable[[str], None] | None = None
-                ) -> list[dict]:
-    """Play each chain's candidates in ranking order until ``wanted[side]`` contacts succeed.
+Chooser = Callable[[list[int], list[int]], "int | None"]
+"""chooser(succeeded rows, tried rows) -> the next pool row to play (None: none left)."""
 
-    A failed contact (unreachable approach, torque or joint limit, collision...) is replaced by
-    the next-ranked candidate, as an experimenter would, up to ``max_attempts_factor`` times the
-    wanted number of attempts. Returns every attempt's summary (reused when resumed).
+
+def next_ranked(ranked: list[int]) -> Chooser:
+    """The replacement an experimenter with a ranking would take: the next untried one."""
+    def choose(succeeded: list[int], tried: list[int]) -> int | None:
+        seen = set(tried)
+        return next((int(r) for r in ranked if int(r) not in seen), None)
+    return choose
+
+
+def largest_gain(info, pool_idx: np.ndarray) -> Chooser:
+    """The replacement that adds the most to the design already played: the untried candidate
+    of largest log det gain over the information of the successful contacts
+    (`planecal.calib.design.exchange.largest_gain`); ``info`` is the chain's candidate
+    information, ``pool_idx`` its row -> pool row."""
+    from planecal.calib.design.exchange import largest_gain as best
+
+    local = {int(r): i for i, r in enumerate(pool_idx)}
+
+    def choose(succeeded: list[int], tried: list[int]) -> int | None:
+        free = np.setdiff1d(np.arange(len(pool_idx)), [local[int(r)] for r in tried])
+        if free.size == 0:
+            return None
+        return int(pool_idx[best(info, [local[int(r)] for r in succeeded], free)])
+    return choose
+
+
+def play_planned(robot, pool: Pool, planned: dict[str, list[int]], wanted: dict[str, int],
+                 choosers: dict[str, Chooser], work: WorkDir, seed: int, key: str,
+                 max_attempts_factor: float = 3.0, contact_options=None,
+                 progress: Callable[[str], None] | None = None) -> list[dict]:
+    """Play each chain's planned candidates, then replacements, until ``wanted[side]``
+    contacts succeed.
+
+    The planned ones are played first, in their order (a batch: with contacts in parallel they
+    could all run at once); each failure (unreachable approach, torque or joint limit,
+    collision...) is then made up by the candidate ``choosers[side]`` picks from what has
+    succeeded so far, one at a time, up to ``max_attempts_factor`` times the wanted number of
+    attempts. Returns every attempt's summary (reused when resumed).
     """
     from planecal import sim
 
     out = []
-    for side, rows in ranked.items():
-        done = 0
-        for n_tried, row in enumerate(rows):
-            if done >= wanted[side] or n_tried >= max_attempts_factor * wanted[side]:
+    for side, rows in planned.items():
+        queue, tried, succeeded = [int(r) for r in rows], [], []
+        while len(succeeded) < wanted[side] and len(tried) < max_attempts_factor * wanted[side]:
+            replacing = not queue
+            row = queue.pop(0) if queue else choosers[side](succeeded, tried)
+            if row is None:
                 break
             rec = stored(work, f"contacts/{side}_{row:05d}.json", key)
             if rec is None:
                 stand_seeded(robot, contact_seed(seed, side, row))
                 t0 = time.perf_counter()
                 res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options)
-                rec = {"key": key, "side": side, "row": int(row), "rank": n_tried,
-                       "wall_s": time.perf_counter() - t0, **res.to_json_dict()}
+                rec = {"key": key, "side": side, "row": int(row), "rank": len(tried),
+                       "replacement": replacing, "wall_s": time.perf_counter() - t0,
+                       **res.to_json_dict()}
                 work.write_npz(f"contacts/{side}_{row:05d}.npz", res.series.as_arrays())
                 work.write_json(f"contacts/{side}_{row:05d}.json", rec)
             out.append(rec)
-            done += bool(rec["success"])
+            tried.append(row)
+            if rec["success"]:
+                succeeded.append(row)
             if progress:
-                progress(f"{side} #{n_tried} {rec['reason']}")
+                progress(f"{side} #{len(tried) - 1} {rec['reason']}")
     return out
 
 

@@ -15,9 +15,16 @@ from pathlib import Path
 
 import numpy as np
 
-from planecal.calib import ErrorSigmas, GeometricErrors, analyse, build_model, write_urdf
+from planecal.calib import (
+    ErrorSigmas,
+    GeometricErrors,
+    NoiseModel,
+    analyse,
+    build_model,
+    write_urdf,
+)
 from planecal.calib.estimation.roundtrip import truth_in_base
-from planecal.campaign.experiment import play_ranked, summarise
+from planecal.campaign.experiment import largest_gain, next_ranked, play_planned, summarise
 from planecal.campaign.identification_stage import identify_contacts
 from planecal.campaign.selection_stage import select_chain
 from planecal.campaign.validation import (
@@ -47,7 +54,8 @@ def stage_keys(sc: Scenario, seed: int) -> dict[str, str]:
          "pool": fingerprint("pool", sc.candidates, sc.bench),
          "identifiability": fingerprint("identifiability", sc.bench, seed)}
     k["contact"] = fingerprint("contact", k["truth"], k["pool"], sc.experiment, sc.bench, seed)
-    k["selection"] = fingerprint("selection", k["pool"], sc.selection, seed)
+    k["selection"] = fingerprint("selection", k["pool"], sc.selection, sc.experiment,
+                                 sc.identification, seed)  # the predicted accuracy's noise
     k["experiment"] = fingerprint("experiment", k["contact"], k["selection"])
     k["identification"] = fingerprint("identification", k["experiment"], sc.identification)
     k["validation"] = fingerprint("validation", k["identification"], sc.validation)
@@ -140,7 +148,8 @@ class Campaign:
         out = {}
         for side in self.sc.candidates.chains:
             tick = self.progress(f"selection {side}", None)
-            sel, rows, summary = select_chain(postures, side, self.sc.selection, self.seed)
+            sel, rows, summary = select_chain(postures, side, self.sc.selection, self.seed,
+                                              *self.noise_models())
             write_selection_figures(sel, self.work.root / "figures")
             out[side] = summary
             tick(f"k = {summary['k']}")
@@ -150,12 +159,12 @@ class Campaign:
         from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
-        ranked = {s: selection[s]["ranked_rows"] for s in selection}
+        planned = {s: selection[s]["pool_rows"] for s in selection}
         wanted = {s: selection[s]["k"] for s in selection}
         robot = self._robot(self.truth())
         tick = self.progress("contacts", sum(wanted.values()))
-        contacts = play_ranked(robot, pool, ranked, wanted, self.work, self.seed,
-                               self.keys["contact"], progress=tick)
+        contacts = play_planned(robot, pool, planned, wanted, self.choosers(selection),
+                                self.work, self.seed, self.keys["contact"], progress=tick)
         return {"summary": summarise(contacts),
                 "contacts": [{k: c[k] for k in ("side", "row", "success", "reason")}
                              for c in contacts]}
@@ -168,7 +177,7 @@ class Campaign:
         if self.sc.identification.remap == "prior":
             sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
             base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
-        noise = self.sc.identification.noise(self.sc.experiment, _samples_averaged())
+        noise = self.noise_models()[0]
         res, used, rejected, estimator = identify_contacts(model, base, contacts, noise,
                                                 self.sc.identification.weighting)
         contact = {s: self.bench.contact_in_tool(s) for s in CHAIN_NAMES}
@@ -214,6 +223,26 @@ class Campaign:
 
     def truth(self) -> GeometricErrors:
         return GeometricErrors.from_json_dict(self.results["truth"]["errors"])
+
+    def choosers(self, selection: dict) -> dict:
+        """How each chain replaces a failed contact (``[selection] replacement``)."""
+        if self.sc.selection.replacement == "next_ranked":
+            return {s: next_ranked(selection[s]["ranked_rows"]) for s in selection}
+        from planecal.pool_file import read_pool
+        from planecal.selection import model_information
+
+        postures = read_pool(self.work.path("pool", "pool.npz"))
+        out = {}
+        for s in selection:
+            rows, info = model_information(postures, s, self.sc.selection.weighting)
+            out[s] = largest_gain(info, rows)
+        return out
+
+    def noise_models(self) -> tuple[NoiseModel, NoiseModel]:
+        """The identification's noise model of one recorded contact, and the encoder noise
+        alone of a held posture (what the true model's validation error comes from)."""
+        noise = self.sc.identification.noise(self.sc.experiment, _samples_averaged())
+        return noise, NoiseModel(noise.encoder_sigma_rad, noise.encoder_resolution_rad)
 
     def belief_models(self) -> dict[str, GeometricErrors]:
         ident = GeometricErrors.from_json_dict(self.results["identification"]["result"]["errors"])
