@@ -4,6 +4,11 @@ side on one pool, and figaroh's weight solver (picos + cvxopt SOCP) on the same 
 
     python scripts/bench_select.py                    # 1500 candidates, combined model
     python scripts/bench_select.py --model left --figaroh-timeout 900
+    python scripts/bench_select.py --pool POOL.npz --per-chain   # the campaign's selection
+
+``--per-chain`` times the campaign's selection of each chain (weights, IROC ranking, k by the
+predicted accuracy, IROC prefix refined by exchange) and compares the refined subset with DETMAX
+best-of-10 at the same k, at the chosen k and at ``--ks``.
 
 Prints the machine it ran on, writes ``<out>/bench_select.json`` (atomically) and the figures.
 figaroh builds a picos/cvxopt SOCP whose size grows with N x N_b^2: it is timed on left-chain
@@ -112,6 +117,9 @@ def main() -> int:
                     help="time figaroh and our solver on the first N candidates of the left "
                          "chain (N_b = 58), where figaroh is tractable")
     ap.add_argument("--out", type=Path, default=_HERE.parent / "runs" / "bench_select")
+    ap.add_argument("--per-chain", action="store_true",
+                    help="the campaign's per-chain selection against DETMAX (no figaroh)")
+    ap.add_argument("--ks", default="27,41,60,75", help="--per-chain: more k's to compare at")
     ap.add_argument("--figaroh-worker", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.figaroh_worker:
@@ -126,6 +134,8 @@ def main() -> int:
         write_pool(pool_path, synthetic_pool(args.n, args.seed))
         print(f"pool: {args.n} synthetic contacts in {time.perf_counter() - t0:.1f} s")
     pool = read_pool(pool_path)
+    if args.per_chain:
+        return per_chain(args, pool, res)
     sides = ("left", "right") if args.model == COMBINED else (args.model,)
     rows = np.flatnonzero(np.isin(pool.sides, sides))
     model, base = model_and_base(sides)
@@ -173,6 +183,59 @@ def main() -> int:
     tmp.replace(args.out / "bench_select.json")
     atomic_savez(args.out / "bench_select_weights.npz", {"weights": sel.design.weights})
     print(f"wrote {args.out / 'bench_select.json'} and figures")
+    return 0
+
+
+def per_chain(args, pool, res: dict) -> int:
+    """The campaign's selection per chain, timed, against DETMAX best-of-N at the same k."""
+    from planecal.calib import NoiseModel
+    from planecal.calib.design.exchange import refine
+    from planecal.campaign.run import _samples_averaged
+    from planecal.campaign.selection_stage import select_chain
+    from planecal.config import ExperimentConfig, IdentificationConfig, SelectionConfig
+
+    noise = IdentificationConfig().noise(ExperimentConfig(), _samples_averaged())
+    floor = NoiseModel(noise.encoder_sigma_rad)
+    config = SelectionConfig(max_per_chain=80, detmax_restarts=args.restarts)
+    res["per_chain"] = {}
+    for side in ("left", "right"):
+        if not pool.rows(side).size:
+            continue
+        model_and_base((side,))  # the base analysis is cached per process, not per selection
+        sel, rows, s = select_chain(pool, side, config, args.seed, noise, floor)
+        out = {"k": s["k"], "seconds_selection": s["seconds"], "efficiency": s["efficiency"],
+               "efficiency_iroc_prefix": s["efficiency_iroc_prefix"],
+               "iroc_over_detmax": s["detmax"]["iroc_over_detmax"],
+               "detmax_seconds": s["detmax"]["seconds"], "predicted": s["predicted"]["lm"],
+               "k_predicted": s["k_predicted"], "at_k": {}}
+        print(f"{side}: N = {s['n_candidates']}, k = {s['k']} (predicted z "
+              f"{s['predicted']['lm']['mean_abs']['z_mm']:.4f} mm, floor "
+              f"{s['predicted']['lm']['floor_mean_abs']['z_mm']:.4f} mm), selection "
+              f"{s['seconds']:.2f} s, {100 * s['efficiency']:.2f} % of the bound (prefix "
+              f"{100 * s['efficiency_iroc_prefix']:.2f} %), refined / DETMAX best-of-"
+              f"{args.restarts} = {s['detmax']['iroc_over_detmax']:.4f} (DETMAX "
+              f"{s['detmax']['seconds']:.2f} s)")
+        for k in [int(v) for v in args.ks.split(",") if v]:
+            t0 = time.perf_counter()
+            r = refine(sel.info, sel.iroc.order[:k], sel.iroc.design.weights, seed=args.seed)
+            t_ref = time.perf_counter() - t0
+            dm = detmax(sel.info, k, restarts=args.restarts, seed=args.seed)
+            b = sel.iroc.design.bound_o1
+            out["at_k"][k] = {"prefix_efficiency": float(sel.iroc.o1_curve[k - 1]) / b,
+                              "refined_efficiency": r.o1 / b, "refine_seconds": t_ref,
+                              "detmax_best_efficiency": dm.best.o1 / b,
+                              "refined_over_detmax": r.o1 / dm.best.o1,
+                              "detmax_seconds": dm.seconds}
+            print(f"  k = {k}: prefix {100 * sel.iroc.o1_curve[k - 1] / b:.2f} %, refined "
+                  f"{100 * r.o1 / b:.2f} % ({t_ref:.2f} s), DETMAX best {100 * dm.best.o1 / b:.2f}"
+                  f" % ({dm.seconds:.2f} s): refined / DETMAX {r.o1 / dm.best.o1:.4f}")
+        res["per_chain"][side] = out
+    res["machine_after"] = machine()
+    args.out.mkdir(parents=True, exist_ok=True)
+    tmp = args.out / "bench_select_per_chain.json.tmp"
+    tmp.write_text(json.dumps(res, indent=2))
+    tmp.replace(args.out / "bench_select_per_chain.json")
+    print(f"wrote {args.out / 'bench_select_per_chain.json'}")
     return 0
 
 

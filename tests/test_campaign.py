@@ -39,6 +39,21 @@ def test_report_has_every_required_section(report):
     assert report["timings_s"]["total"] > 0
 
 
+def test_report_puts_the_predicted_accuracy_next_to_the_achieved_one(report):
+    for side in ("left", "right"):
+        s = report["selection"][side]
+        p = s["predicted"]["map"]
+        assert p["mean_abs"]["z_mm"] >= p["floor_mean_abs"]["z_mm"] > 0
+        assert s["detmax"]["iroc_over_detmax"] == pytest.approx(s["O1"]
+                                                                / s["detmax"]["best_O1"])
+    pred = report["validation"]["predicted"]
+    assert pred["achieved"]["prediction_z_mm"] == report["validation"]["prediction"][
+        "calibrated"]["z_mm"]
+    for name in ("selection", "played"):
+        assert pred[name]["touch_z_mm"] >= pred["achieved"]["touch_floor_z_mm"]
+        assert 0 < pred[f"{name}_over_achieved"]["prediction_z_mm"] < 10
+
+
 def test_experiment_counts_add_up(report):
     e = report["experiment"]
     assert e["attempted"] == e["succeeded"] + sum(e["failures"].values())
@@ -104,7 +119,7 @@ def _numbers(d):
 
 
 @pytest.mark.parametrize("body, message", [
-    ("[selection]\nk_rule = 'best'\n", "k_rule must be one of full_pool, global, paper"),
+    ("[selection]\nk_rule = 'best'\n", "k_rule must be one of predicted, full_pool, global, paper"),
     ("[truth]\nscale = 'x'\n", "scale must be a number in [0.0, 10.0]"),
 ])
 def test_a_bad_scenario_exits_2_naming_file_and_key(tmp_path, body, message):

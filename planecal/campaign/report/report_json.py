@@ -7,6 +7,7 @@ import platform
 import numpy as np
 
 from planecal.calib import GeometricErrors
+from planecal.campaign.predicted_accuracy import predicted_vs_achieved
 from planecal.campaign.run import Campaign, scenario_dict
 from planecal.models import CHAIN_NAMES, Bench
 from planecal.models.lie import tilt_error
@@ -56,6 +57,7 @@ def build_report(c: Campaign) -> dict:
     if pred:
         pn, pc = (validation["prediction"][k]["z_mm"] for k in ("nominal", "calibrated"))
         validation["prediction"]["z_improvement"] = pn / pc if pn and pc else None
+    validation["predicted"] = predicted_vs_achieved(c)
     validation["pose6d"] = r["validation"]["pose6d"]
     stage_s = {k: v for k, v in c.timings.items() if k != "total_this_run"}
     return {

@@ -43,6 +43,7 @@ def selection_section(folder: Path, r: dict) -> list[str]:
     out += table(["chain", "O1 whole pool [-]", "k reaching whole pool [-]", "k global max [-]",
                   "k paper rule [-]", "DETMAX k [-]", "DETMAX runs [-]", "DETMAX best O1 [-]",
                   "IROC / DETMAX [-]"], more)
+    out += selection_prediction_lines(sel)
     for side in sel:
         out += [f"**{side} chain**", ""]
         for stem, alt in (("o1_vs_k", "O1 along the IROC ranking"),
@@ -54,6 +55,27 @@ def selection_section(folder: Path, r: dict) -> list[str]:
             else:
                 out += image(folder, rel, f"{side}: {alt}")
     return out
+
+
+def selection_prediction_lines(sel: dict) -> list[str]:
+    """Method, exchange refinement and predicted accuracy of each chain's design (absent in
+    older campaigns)."""
+    rows = []
+    for side, s in sel.items():
+        p = get(s, "predicted", "lm") or {}
+        rows.append([side, s.get("method", MISSING), pct(s.get("efficiency_iroc_prefix")),
+                     pct(s.get("efficiency")), get(s, "k_predicted", "target_z_mm"),
+                     get(p, "mean_abs", "z_mm"), get(p, "floor_mean_abs", "z_mm"),
+                     get(s, "predicted", "map", "mean_abs", "z_mm")])
+    if not any(r[5] is not None for r in rows):
+        return []
+    return (["Predicted accuracy of each chain's design before the robot moves: mean |z| of "
+             "the calibrated model on the unplayed pool postures (estimation covariance "
+             "propagated, plus the encoder noise floor); the k rule `predicted` plays the "
+             "fewest postures that meet the target.", ""]
+            + table(["chain", "method", "IROC prefix O1 / bound", "played O1 / bound",
+                     "target z [mm]", "predicted z, LM [mm]", "floor z [mm]",
+                     "predicted z, MAP [mm]"], rows))
 
 
 def experiment_section(folder: Path, r: dict) -> list[str]:
@@ -166,6 +188,7 @@ def validation_section(folder: Path, r: dict) -> list[str]:
                      [[name, paired["n"]] + [get(paired, key, k) for k, _ in ZRP]
                       for key, name in VALIDATION_ROWS])
     out += prediction_lines(v.get("prediction") or {})
+    out += predicted_accuracy_lines(v.get("predicted") or {})
     out += image(folder, "figures/validation.png", "validation errors per posture")
     return out + pose6d_lines(folder, v.get("pose6d") or {})
 
@@ -218,3 +241,23 @@ def pose6d_lines(folder: Path, p6: dict) -> list[str]:
     out += table(["chain", "model", "x [mm]", "y [mm]", "z [mm]", "rot x [deg]", "rot y [deg]",
                   "rot z [deg]", "mean position [mm]", "mean rotation [deg]"], rows)
     return out + image(folder, "figures/pose6d.png", "6D hand-pose error per axis")
+
+
+def predicted_accuracy_lines(p: dict) -> list[str]:
+    """The mean |z| predicted before the robot moved (and from the played contacts' covariance)
+    next to the achieved one (absent in older campaigns)."""
+    if not p.get("achieved"):
+        return []
+    rows = [[name, get(p, key, "prediction_z_mm"), get(p, key, "touch_z_mm"),
+             get(p, f"{key}_over_achieved", "prediction_z_mm"),
+             get(p, f"{key}_over_achieved", "touch_z_mm")]
+            for key, name in (("selection", "selection (planned design, before moving)"),
+                              ("played", "played contacts (identification covariance)"))]
+    rows.append(["achieved", get(p, "achieved", "prediction_z_mm"),
+                 get(p, "achieved", "touch_z_mm"), 1.0, 1.0])
+    return (["Predicted accuracy of the calibrated model (mean |z| over the validation "
+             "postures; touch: the predicted estimation error added to the measured touch "
+             f"floor; estimator {p.get('estimator', MISSING)}):", ""]
+            + table(["prediction", "prediction z [mm]", "touch z [mm]",
+                     "predicted / achieved (prediction)", "predicted / achieved (touch)"],
+                    rows))

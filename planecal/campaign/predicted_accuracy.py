@@ -1,0 +1,116 @@
+"""The accuracy the selection predicted, next to the one the validation achieved.
+
+Two predictions of the calibrated model's mean |error| over the validation postures:
+
+- ``selection``: made before the robot moved, per chain, from the planned design's covariance
+  over the unplayed pool rows (`planecal.calib.design.prediction`), for the estimator the
+  campaign used (least squares for Levenberg-Marquardt, the prior added for the MAP fallback);
+  the chains' predictions averaged.
+- ``played``: the identification's own covariance (the contacts that succeeded, both chains,
+  torso shared) propagated to the postures the validation held.
+
+Each for both measures of the validation: "prediction" (the model's contact frame from the held
+posture's encoders minus the truth: estimation error plus encoder noise, both predicted) and
+"touch" (the true height when the model plans a contact: the predicted estimation error added
+in quadrature to the true model's measured touch floor, since servo tracking is no part of a
+design's covariance).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planecal.calib import NoiseModel, analyse, build_model
+from planecal.calib.design.prediction import TWO_OVER_PI
+from planecal.campaign.identification_stage import MAP_FALLBACK
+from planecal.models import get_chain
+
+ZRP = (("z_mm", 1e3), ("roll_deg", float(np.degrees(1.0))), ("pitch_deg", float(np.degrees(1.0))))
+
+
+def _with_floor(floor_mean_abs: float, estimation_var: float) -> float:
+    """Mean |floor + estimation error| for a zero-mean Gaussian estimation error of variance
+    ``estimation_var`` independent of the floor (exact for a Gaussian floor)."""
+    return float(np.sqrt(floor_mean_abs**2 + TWO_OVER_PI * max(estimation_var, 0.0)))
+
+
+def selection_prediction(selection: dict, estimator: str, touch_floor: dict) -> dict:
+    """The selection stage's per-chain predictions for ``estimator``, averaged over chains."""
+    key = "map" if estimator == MAP_FALLBACK else "lm"
+    out: dict = {"estimator_predicted": key, "per_chain": {}}
+    for side, s in selection.items():
+        p = (s.get("predicted") or {}).get(key)
+        if not p or "mean_abs" not in p:
+            return {}
+        out["per_chain"][side] = p
+    chains = list(out["per_chain"].values())
+    for comp, _ in ZRP:
+        pred = np.mean([p["mean_abs"][comp] for p in chains])
+        est_var = np.mean([p["rms"][comp] ** 2 - p["floor_rms"][comp] ** 2 for p in chains])
+        out[f"prediction_{comp}"] = float(pred)
+        out[f"prediction_floor_{comp}"] = float(np.mean([p["floor_mean_abs"][comp]
+                                                         for p in chains]))
+        if touch_floor.get(comp) is not None:
+            out[f"touch_{comp}"] = _with_floor(touch_floor[comp], est_var)
+    return out
+
+
+def played_prediction(bench, seed: int, covariance: np.ndarray, records: list[dict],
+                      floor_noise: NoiseModel, touch_floor: dict) -> dict:
+    """The identification's covariance at the calibrated model's held validation postures
+    (``records``: the validation's, all three models held)."""
+    model = build_model(bench)
+    base = analyse(model, seed=seed)  # the identification's base (its remap is not involved)
+    est, floor = [], []
+    for side in model.space.chains:
+        Q = np.array([[r["calibrated"]["q_held"][j] for j in get_chain(side).joints]
+                      for r in records if r["side"] == side])
+        if not len(Q):
+            continue
+        st = model.evaluate({side: Q})
+        Rb = base.regressor(st.J_x).reshape(-1, 3, base.n_base)
+        est.append(np.einsum("nib,bc,nic->ni", Rb, covariance, Rb))
+        floor.append(floor_noise.joint_variance * np.einsum("nij,nij->ni", st.J_q, st.J_q))
+    if not est:
+        return {}
+    est, floor = np.concatenate(est), np.concatenate(floor)
+    out: dict = {"n": len(est)}
+    for c, (comp, f) in enumerate(ZRP):
+        v = f**2 * (est[:, c] + floor[:, c])
+        out[f"prediction_{comp}"] = float(np.mean(np.sqrt(TWO_OVER_PI * v)))
+        out[f"prediction_floor_{comp}"] = float(np.mean(np.sqrt(TWO_OVER_PI * f**2
+                                                                * floor[:, c])))
+        if touch_floor.get(comp) is not None:
+            out[f"touch_{comp}"] = _with_floor(touch_floor[comp], f**2 * np.mean(est[:, c]))
+    return out
+
+
+def predicted_vs_achieved(c) -> dict:
+    """report.json ``validation.predicted`` of a finished `planecal.campaign.run.Campaign`."""
+    r = c.results
+    touch = r["validation"]["touch"]
+    estimator = r["identification"]["result"].get("estimator", "levenberg_marquardt")
+    touch_floor = touch["truth_floor"].get("mean_abs") or {}
+    achieved = {}
+    for comp, _ in ZRP:
+        achieved[f"touch_{comp}"] = (touch["calibrated"].get("mean_abs") or {}).get(comp)
+        achieved[f"prediction_{comp}"] = (touch["prediction"]["calibrated"].get("mean_abs")
+                                          or {}).get(comp)
+        achieved[f"touch_floor_{comp}"] = touch_floor.get(comp)
+        achieved[f"prediction_floor_{comp}"] = (touch["prediction"]["truth_floor"].get(
+            "mean_abs") or {}).get(comp)
+    out = {"estimator": estimator, "achieved": achieved,
+           "selection": selection_prediction(r["selection"], estimator, touch_floor)}
+    paired = [p for p in touch["postures"]
+              if all(p[label]["ok"] for label in ("nominal", "calibrated", "truth"))]
+    ident = c.work.root / "identification.npz"
+    if paired and ident.is_file():
+        cov = np.load(ident)["covariance"]
+        out["played"] = played_prediction(c.bench, c.seed, cov, paired, c.noise_models()[1],
+                                          touch_floor)
+    for name in ("selection", "played"):
+        pred = out.get(name) or {}
+        out[f"{name}_over_achieved"] = {
+            k: pred[k] / achieved[k] for k in pred
+            if k in achieved and isinstance(pred[k], float) and achieved[k]}
+    return out
