@@ -203,7 +203,8 @@ def per_chain(args, pool, res: dict) -> int:
             continue
         model_and_base((side,))  # the base analysis is cached per process, not per selection
         sel, rows, s = select_chain(pool, side, config, args.seed, noise, floor)
-        out = {"k": s["k"], "seconds_selection": s["seconds"], "efficiency": s["efficiency"],
+        out = {"k": s["k"], "seconds_selection": s["seconds"],
+               "cpu_seconds_selection": s["cpu_seconds"], "efficiency": s["efficiency"],
                "efficiency_iroc_prefix": s["efficiency_iroc_prefix"],
                "iroc_over_detmax": s["detmax"]["iroc_over_detmax"],
                "detmax_seconds": s["detmax"]["seconds"], "predicted": s["predicted"]["lm"],
@@ -211,7 +212,8 @@ def per_chain(args, pool, res: dict) -> int:
         print(f"{side}: N = {s['n_candidates']}, k = {s['k']} (predicted z "
               f"{s['predicted']['lm']['mean_abs']['z_mm']:.4f} mm, floor "
               f"{s['predicted']['lm']['floor_mean_abs']['z_mm']:.4f} mm), selection "
-              f"{s['seconds']:.2f} s, {100 * s['efficiency']:.2f} % of the bound (prefix "
+              f"{s['seconds']:.2f} s wall, {s['cpu_seconds']:.2f} s CPU, "
+              f"{100 * s['efficiency']:.2f} % of the bound (prefix "
               f"{100 * s['efficiency_iroc_prefix']:.2f} %), refined / DETMAX best-of-"
               f"{args.restarts} = {s['detmax']['iroc_over_detmax']:.4f} (DETMAX "
               f"{s['detmax']['seconds']:.2f} s)")

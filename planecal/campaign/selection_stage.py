@@ -106,7 +106,7 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig, seed: i
         predicted error on the unplayed pool rows) and ``detmax.iroc_over_detmax`` (their O1
         over DETMAX's best at the same k).
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     opts = SelectionOptions(weighting=config.weighting, efficiency=config.efficiency,
                             rule="global", restarts=0, seed=seed)
     sel = select_model(pool, side, opts)
@@ -130,9 +130,10 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig, seed: i
     if restarts > 0:
         from planecal.calib.design.detmax import detmax as run_detmax
 
-        t_dm = time.perf_counter()
+        t_dm, c_dm = time.perf_counter(), time.process_time()
         detmax = run_detmax(sel.info, k, restarts=restarts, seed=seed)
         t0 += time.perf_counter() - t_dm  # DETMAX is the comparison, not the selection
+        c0 += time.process_time() - c_dm
         sel = ModelSelection(sel.name, sel.pool_idx, sel.info, sel.iroc, detmax)
     idx, extra = pick_subset(sel, k, config, seed, side, detmax)
     o1_k = sel.info.o1(idx)
@@ -157,6 +158,7 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig, seed: i
             "floor_tolerance": None if config.target_z_mm else config.floor_tolerance,
             "evaluated_z_mm": {str(kk): v / _MM for kk, v in predicted_k.evaluated.items()}}
     summary["seconds"] = time.perf_counter() - t0
+    summary["cpu_seconds"] = time.process_time() - c0  # what a shared machine's load spares
     if predictor is not None:
         summary["predicted"] = predictor.json(idx)
     if detmax is not None:
