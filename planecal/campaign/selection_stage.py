@@ -83,10 +83,10 @@ def pick_subset(sel: ModelSelection, k: int, config: SelectionConfig, seed: int,
     return np.asarray(idx)[np.argsort(rank[np.asarray(idx)])], extra
 
 
-def _search_design(sel: ModelSelection, config: SelectionConfig, seed: int):
+def _search_design(sel: ModelSelection, config: SelectionConfig):
     """The design of each k the k search predicts: IROC's prefix after one exchange (no kicks:
-    the search looks at ~7 k's) when ``refine``, the prefix otherwise; whatever the method, so
-    that the baselines play the same k."""
+    the search looks at ~5 k's) when ``refine``, None (the prefix) otherwise; whatever the
+    method, so that the baselines play the same k."""
     if config.refine:
         return lambda k: refine(sel.info, sel.iroc.order[:k], kicks=0).indices
     return None
@@ -117,11 +117,16 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig, seed: i
     if config.k_rule == "predicted":
         if predictor is None:
             raise PlanecalError("k_rule 'predicted' needs the identification's noise model")
-        predicted_k = smallest_k_meeting(
-            predictor.info, predictor.floor_var, sel.iroc.order, k_first,
-            max(k_first, min(config.max_per_chain, sel.info.n_candidates)),
-            target_z_m=config.target_z_mm * _MM or None,
-            floor_tolerance=config.floor_tolerance, design=_search_design(sel, config, seed))
+        search = {"target_z_m": config.target_z_mm * _MM or None,
+                  "floor_tolerance": config.floor_tolerance}
+        k_max = max(k_first, min(config.max_per_chain, sel.info.n_candidates))
+        predicted_k = smallest_k_meeting(predictor.info, predictor.floor_var, sel.iroc.order,
+                                         k_first, k_max, **search)
+        refined = _search_design(sel, config)
+        if refined is not None and predicted_k.met:  # the prefix's k bounds the refined one
+            predicted_k = smallest_k_meeting(predictor.info, predictor.floor_var,
+                                             sel.iroc.order, k_first, predicted_k.k,
+                                             design=refined, **search)
         k = predicted_k.k
     else:
         k = choose_k(sel, config)
