@@ -102,6 +102,24 @@ class Bench:
         """4x4 standing placement of ``<side>_sole_link``: flat on the floor at half-sitting."""
         return standing_foot_placements()[get_chain(side).side].copy()
 
+    def support_vertices(self, footprint_in_sole) -> np.ndarray:
+        """(V, 2) counter-clockwise support polygon [m] in the world: the convex hull of both
+        feet's footprints at their standing placements.
+
+        Args:
+            footprint_in_sole: ``side -> (K, 2)`` footprint corners [m] in that sole's frame
+                (the candidates take them from the nominal collision hulls, the simulation from
+                the true scene's meshes).
+        """
+        from scipy.spatial import ConvexHull
+
+        pts = []
+        for side in ("left", "right"):
+            F = self.foot_in_world(side)
+            pts.append(footprint_in_sole(side) @ F[:2, :2].T + F[:2, 3])
+        P = np.vstack(pts)
+        return P[ConvexHull(P).vertices]
+
     def plane_in_foot(self, side: str) -> np.ndarray:
         """4x4 nominal table-plane frame in the chain's foot frame."""
         F = self.foot_in_world(side)

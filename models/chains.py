@@ -10,6 +10,7 @@ mount).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, NamedTuple
 
 from planecal.errors import InvalidName
 
@@ -51,6 +52,11 @@ class Chain:
         return tuple(reversed(self.leg_joints)) + self.upper_joints
 
     @property
+    def arm_joints(self) -> tuple[str, ...]:
+        """The 7 arm joints, shoulder -> wrist (arm 1..7)."""
+        return self.upper_joints[len(TORSO_JOINTS):]
+
+    @property
     def placements(self) -> tuple[str, ...]:
         """The 17 URDF joints whose origins carry 6 error parameters each, foot -> hand."""
         return (self.foot_fixed_joint, *self.joints, self.flange_fixed_joint)
@@ -80,6 +86,34 @@ def _make(side: str) -> Chain:
 
 
 _CHAINS = {s: _make(s) for s in CHAIN_NAMES}
+
+JointRole = Literal["leg", "torso", "arm", "other"]
+
+
+class JointClass(NamedTuple):
+    """Where a joint sits in the chains: its role, its side (None for the torso and the joints
+    of no chain) and its number along its part (leg 1..6 from the hip, torso 1..2, arm 1..7 from
+    the shoulder; 0 for "other": head, grippers)."""
+
+    role: JointRole
+    side: str | None
+    number: int
+
+
+def _classes() -> dict[str, JointClass]:
+    out = {j: JointClass("torso", None, i + 1) for i, j in enumerate(TORSO_JOINTS)}
+    for side, ch in _CHAINS.items():
+        out.update({j: JointClass("leg", side, i + 1) for i, j in enumerate(ch.leg_joints)})
+        out.update({j: JointClass("arm", side, i + 1) for i, j in enumerate(ch.arm_joints)})
+    return out
+
+
+_JOINT_CLASSES = _classes()
+
+
+def classify_joint(name: str) -> JointClass:
+    """The role of a joint by the chain definitions (not by name patterns)."""
+    return _JOINT_CLASSES.get(name, JointClass("other", None, 0))
 
 
 def get_chain(name: str) -> Chain:

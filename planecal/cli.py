@@ -1,6 +1,8 @@
 """The ``planecal`` command: one entry point, one module per subcommand.
 
-Bad usage or bad input exits 2 with one line on stderr, never a traceback.
+Bad usage or bad input exits 2 with one line on stderr, never a traceback; so does an error of
+the operating system (an unwritable or missing output path, a full disk, a refused permission),
+which names the path and what failed.
 """
 
 from __future__ import annotations
@@ -41,6 +43,13 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def os_error_line(e: OSError) -> str:
+    """One line for an error of the operating system: the path(s) and what failed."""
+    what = e.strerror or type(e).__name__
+    paths = [str(p) for p in (e.filename, e.filename2) if p is not None]
+    return f"{' -> '.join(paths)}: {what}" if paths else f"{what} ({e})"
+
+
 def main(argv: list[str] | None = None) -> int:
     # One BLAS thread unless told otherwise, set where the work is launched (before numpy is
     # imported): the calibration's matrices are small (<= ~200 columns), and on a shared 2-core
@@ -55,6 +64,9 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.run(args) or 0)
     except PlanecalError as e:
         print(f"planecal {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:  # an unwritable or missing path, a full disk, a refused permission
+        print(f"planecal {args.command}: error: {os_error_line(e)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"planecal {args.command}: interrupted", file=sys.stderr)

@@ -11,10 +11,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planecal.calib.model.noise import NoiseModel
+from planecal.calib.design.iroc import KRule
+from planecal.calib.model.identifiability import Remap
+from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.models import Bench, Gripper, Table
 from planecal.models.geometric_errors import ErrorSigmas
-from planecal.settings import one_of, within
+from planecal.settings import within
 
 _MM, _DEG = 1e-3, float(np.deg2rad(1.0))
 
@@ -76,8 +78,8 @@ class SelectionConfig:
     first-decrease rule; each is capped at ``max_per_chain``.
     """
 
-    weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
-    k_rule: str = field(default="full_pool", metadata=one_of("full_pool", "global", "paper"))
+    weighting: Weighting = "gls"
+    k_rule: KRule = "full_pool"
     max_per_chain: int = field(default=41, metadata=within(1, 2000))
     detmax_restarts: int = field(default=10, metadata=within(0, 1000))
     efficiency: float = field(default=0.9999, metadata=within(0.5, 0.999999))
@@ -102,12 +104,11 @@ class IdentificationConfig:
     independent parameter and the dependent ones at 0; "prior" (default) spreads each over the
     parameters it groups in proportion to the error model's variances
     (`planecal.calib.BaseParameters.with_prior_remap`): the same base parameters, but a URDF that
-    stays
-    plausible for whole-body planning (the validation plans with it).
+    stays plausible for whole-body planning (the validation plans with it).
     """
 
-    weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
-    remap: str = field(default="prior", metadata=one_of("prior", "paper"))
+    weighting: Weighting = "gls"
+    remap: Remap = "prior"
     contact_z_sigma_mm: float = field(default=0.05, metadata=within(0.0, 50.0))
     contact_tilt_sigma_deg: float = field(default=0.005, metadata=within(0.0, 10.0))
 

@@ -6,6 +6,7 @@ one line and exit 2. Messages say what is wrong and what would be valid.
 
 from __future__ import annotations
 
+import typing
 from collections.abc import Iterable
 
 
@@ -21,3 +22,12 @@ class InvalidName(PlanecalError):
         shown = ", ".join(valid[:12]) + (f", ... ({len(valid)} in all)" if len(valid) > 12 else "")
         super().__init__(f"unknown {kind} {name!r}; valid: {shown}")
         self.kind, self.name, self.valid = kind, name, valid
+
+
+def check_choice(kind: str, value, choices) -> str:
+    """``value`` if it is one of ``choices`` (a sequence of strings, or a ``typing.Literal`` of
+    them), else a PlanecalError naming the valid ones. Every string choice is checked here."""
+    valid = typing.get_args(choices) or tuple(choices)
+    if not isinstance(value, str) or value not in valid:
+        raise PlanecalError(f"unknown {kind} {value!r}; valid: {', '.join(valid)}")
+    return value

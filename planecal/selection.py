@@ -27,9 +27,9 @@ from planecal.calib.design.information import (
     check_identifiable,
 )
 from planecal.calib.design.iroc import IrocSelection, iroc
+from planecal.calib.design.pool import PoolPostures
 from planecal.errors import PlanecalError
 from planecal.models import CHAIN_NAMES
-from planecal.pool_file import PoolPostures
 
 COMBINED = "combined"
 PAPER_ROWS_K0 = 63

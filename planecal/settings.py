@@ -1,7 +1,8 @@
 """Declarative bounds on configuration fields, checked the same way for every scenario table.
 
-A config dataclass declares each field's valid range or choices in its metadata
-(``field(default=..., metadata=within(lo, hi))``); `check_value` enforces them with one-line
+A config dataclass declares each field's valid range in its metadata
+(``field(default=..., metadata=within(lo, hi))``) and its string choices as a ``typing.Literal``
+type (defined once, where the choice is interpreted); `check_value` enforces them with one-line
 messages naming where the value came from and what would be valid.
 """
 
@@ -20,11 +21,6 @@ def within(lo: float, hi: float) -> dict:
     return {"range": (lo, hi)}
 
 
-def one_of(*choices: str) -> dict:
-    """Field metadata: a string among ``choices``."""
-    return {"choices": choices}
-
-
 def table_fields(cls) -> dict:
     """{name: (type hint, metadata)} of a config dataclass."""
     hints = typing.get_type_hints(cls)
@@ -38,10 +34,9 @@ def check_value(where: str, value, hint, meta):
         if not isinstance(value, bool):
             raise PlanecalError(f"{where} must be true or false; got {value!r}")
         return value
-    if hint is str:
-        choices = meta.get("choices")
-        if not isinstance(value, str) or (choices and value not in choices):
-            valid = f"one of {', '.join(choices)}" if choices else "a string"
+    if origin is typing.Literal or hint is str:
+        if not isinstance(value, str) or (args and value not in args):
+            valid = f"one of {', '.join(args)}" if args else "a string"
             raise PlanecalError(f"{where} must be {valid}; got {value!r}")
         return value
     if hint in (int, float):

@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 _HERE = Path(__file__).parent
-sys.path.insert(0, str(_HERE.parent))
 
 from planecal import sim  # noqa: E402
 from planecal.atomic import atomic_write_text  # noqa: E402

@@ -26,7 +26,6 @@ from pathlib import Path
 import numpy as np
 
 _HERE = Path(__file__).parent
-sys.path.insert(0, str(_HERE.parent))
 
 from _machine import machine_line  # noqa: E402
 

@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(_HERE.parent))
 sys.path.insert(0, str(_HERE))
 
 from _machine import machine_line  # noqa: E402

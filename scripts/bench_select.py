@@ -27,15 +27,15 @@ from pathlib import Path
 import numpy as np
 
 _HERE = Path(__file__).resolve().parent
-sys.path.insert(0, str(_HERE.parent))
 
 from planecal.atomic import atomic_savez  # noqa: E402
 from planecal.calib.design.detmax import detmax  # noqa: E402
 from planecal.calib.design.doptimal import certificate  # noqa: E402
 from planecal.calib.design.information import candidate_information  # noqa: E402
 from planecal.calib.design.iroc import iroc  # noqa: E402
-from planecal.pool_file import read_pool, synthetic_pool, write_pool  # noqa: E402
+from planecal.calib.design.pool import load_pool  # noqa: E402
 from planecal.selection import COMBINED, ModelSelection, model_and_base  # noqa: E402
+from planecal.synthetic_pool import synthetic_pool, write_pool  # noqa: E402
 
 
 def machine() -> dict:
@@ -125,7 +125,7 @@ def main() -> int:
         t0 = time.perf_counter()
         write_pool(pool_path, synthetic_pool(args.n, args.seed))
         print(f"pool: {args.n} synthetic contacts in {time.perf_counter() - t0:.1f} s")
-    pool = read_pool(pool_path)
+    pool = load_pool(pool_path).postures(Path(pool_path))
     sides = ("left", "right") if args.model == COMBINED else (args.model,)
     rows = np.flatnonzero(np.isin(pool.sides, sides))
     model, base = model_and_base(sides)

@@ -253,3 +253,9 @@ class ContactOptions:
             raise PlanecalError("release_clearance_m must not be below release_height_m")
         if self.approach_height_m > self.transfer_height_m:
             raise PlanecalError("approach_height_m must not exceed transfer_height_m")
+
+    @property
+    def samples_averaged(self) -> int:
+        """Encoder samples averaged into one recorded posture: its noise is sqrt(n) smaller
+        than one sample's."""
+        return max(1, int(round(self.record_window_s / self.control_period_s)))

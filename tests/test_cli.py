@@ -5,11 +5,14 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 from planecal import models
 from planecal.cli import main
+
+QUICK = Path(__file__).parents[1] / "scenarios" / "quick.toml"
 
 
 def _run(*args):
@@ -56,3 +59,19 @@ def test_bad_usage_exits_2_with_one_line_and_no_traceback(args, message):
     assert message in p.stderr
     assert "Traceback" not in p.stderr
     assert p.stderr.strip().count("\n") <= 2  # argparse adds its usage line
+
+
+@pytest.mark.parametrize("out, failure", [
+    ("/proc/planecal-nowhere/run", "No such file or directory"),  # a folder that cannot be made
+    ("{file}/run", "Not a directory"),                            # a file where a folder goes
+])
+def test_os_errors_at_the_output_path_exit_2_naming_the_path(tmp_path, out, failure):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    out = out.format(file=blocker)
+    p = _run("campaign", str(QUICK), "--out", out, "--quiet")
+    assert p.returncode == 2, p.stderr[-2000:]
+    line = p.stderr.strip()
+    assert "\n" not in line and "Traceback" not in line
+    assert line.startswith("planecal campaign: error: ") and failure in line
+    assert str(Path(out).parent) in line or out in line

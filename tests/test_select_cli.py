@@ -1,6 +1,7 @@
 """``planecal select``: the JSON it prints, the files it writes, and its one-line errors."""
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -8,8 +9,9 @@ from _select_pool import small_pool
 
 from planecal.calib.design.doptimal import certificate
 from planecal.calib.design.information import o1_from_logdet
+from planecal.calib.design.pool import PoolPostures, load_pool
 from planecal.cli import main
-from planecal.pool_file import PoolPostures, read_pool, write_pool
+from planecal.synthetic_pool import write_pool
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +38,7 @@ def _run(argv, capsys=None):
 
 
 def test_pool_file_round_trips_the_chain_postures(pool_file):
-    back = read_pool(pool_file)
+    back = load_pool(pool_file).postures(Path(pool_file))
     np.testing.assert_array_equal(back.sides, small_pool().sides)
     np.testing.assert_allclose(back.q_chain, small_pool().q_chain)
 

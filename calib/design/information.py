@@ -23,17 +23,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planecal.calib.model.identifiability import BaseParameters, analyse
-from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.identifiability import (
+    RANK_TOLERANCE,
+    BaseParameters,
+    analyse,
+    null_directions,
+)
+from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.calib.model.plane_contact import PlaneContactModel
-from planecal.errors import PlanecalError
+from planecal.errors import PlanecalError, check_choice
 
-WEIGHTINGS = ("gls", "unweighted")
 SELECTION_NOISE = NoiseModel(encoder_sigma_rad=1.0)
 """Unit encoder noise [rad]: the GLS information is then 'per rad^2 of encoder variance'."""
-RANK_TOLERANCE = 1e-8
-"""Singular values of the stacked (whitened) regressor below this fraction of the largest count
-as missing directions (the same relative tolerance as the identifiability analysis)."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ class CandidateInformation:
     whitening: np.ndarray
     sides: np.ndarray
     base: BaseParameters
-    weighting: str
+    weighting: Weighting
 
     @property
     def n_candidates(self) -> int:
@@ -109,7 +110,7 @@ def o1(I_B: np.ndarray, k: int) -> float:
 
 
 def candidate_information(model: PlaneContactModel, Q: np.ndarray, sides, *,
-                          base: BaseParameters | None = None, weighting: str = "gls",
+                          base: BaseParameters | None = None, weighting: Weighting = "gls",
                           noise: NoiseModel | None = None) -> CandidateInformation:
     """Information factors of candidate postures ``Q`` (N, 15, chain order) of chains ``sides``.
 
@@ -121,8 +122,7 @@ def candidate_information(model: PlaneContactModel, Q: np.ndarray, sides, *,
         weighting: "gls" (whitened by the propagated encoder covariance) or "unweighted".
         noise: noise model of the whitening (default: `SELECTION_NOISE`).
     """
-    if weighting not in WEIGHTINGS:
-        raise PlanecalError(f"unknown weighting {weighting!r}; valid: {', '.join(WEIGHTINGS)}")
+    check_choice("weighting", weighting, Weighting)
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     sides = np.asarray(sides).astype(str)
     if sides.shape != (Q.shape[0],):
@@ -142,19 +142,9 @@ def candidate_information(model: PlaneContactModel, Q: np.ndarray, sides, *,
         src, dst = (np.array(v, dtype=int) for v in zip(*keep))
         R[np.ix_(rows, np.arange(3), dst)] = ev.dy_dtheta[:, :, src]
         if weighting == "gls":
-            white[rows] = _whitening(noise.covariances(ev.dy_dq), rows)
+            white[rows] = noise.whitening(ev.dy_dq, rows)
     G = np.einsum("nij,njb->nib", white, R)
     return CandidateInformation(G, R, white, sides, base, weighting)
-
-
-def _whitening(S: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    try:
-        return np.linalg.inv(np.linalg.cholesky(S))
-    except np.linalg.LinAlgError:
-        bad = [int(rows[i]) for i in range(len(S)) if np.linalg.eigvalsh(S[i])[0] <= 0]
-        raise PlanecalError(f"candidates {bad[:8]} have a singular measurement covariance (the "
-                            "contact does not depend on the joints there); drop them or use "
-                            "weighting='unweighted'") from None
 
 
 def missing_directions(info: CandidateInformation, idx=None,
@@ -166,15 +156,10 @@ def missing_directions(info: CandidateInformation, idx=None,
         of the direction's largest, largest first.
     """
     G = info.G if idx is None else info.G[np.asarray(idx)]
-    A = G.reshape(-1, info.n_base)
-    _, s, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])  # never U of 3N x 3N
-    s_all = np.zeros(info.n_base)
-    s_all[: len(s)] = s
-    bad = np.flatnonzero(s_all <= tolerance * max(s_all[0], 1e-300))
     names = info.base.names
     out = []
-    for k in bad:
-        v = np.abs(Vt[k])
+    for direction in null_directions(G.reshape(-1, info.n_base), tolerance):
+        v = np.abs(direction)
         order = np.argsort(v)[::-1]
         out.append([names[j] for j in order if v[j] >= 0.3 * v[order[0]]])
     return out

@@ -21,17 +21,21 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
 from planecal.blas import single_blas_thread
 from planecal.calib.design.doptimal import DOptimalDesign, d_optimal_weights
 from planecal.calib.design.information import CandidateInformation, o1_from_logdet
-from planecal.errors import PlanecalError
+from planecal.errors import PlanecalError, check_choice
 
-RULES = ("global", "paper")
-PAPER_K0 = 21
-"""The paper's k0: 21 postures = 63 rows, enough for one chain's 57 base parameters."""
+StopRule = Literal["global", "paper"]
+"""IROC's stop rules on the O1 curve: its maximum, or the paper's first decrease."""
+RULES: tuple[str, ...] = get_args(StopRule)
+KRule = Literal["full_pool", "global", "paper"]
+"""How a campaign picks k from IROC's ranking: "full_pool" the fewest top-ranked postures whose
+O1 reaches the whole pool's, or one of the `StopRule`s."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +58,7 @@ class IrocSelection:
     order: np.ndarray
     o1_curve: np.ndarray
     k: int
-    rule: str
+    rule: StopRule
     k0: int
     k_paper: int
     seconds_weights: float
@@ -132,7 +136,7 @@ def stop_global(curve: np.ndarray, k0: int, tolerance: float = 0.0) -> int:
 
 
 def iroc(info: CandidateInformation, design: DOptimalDesign | None = None,
-         k0: int | None = None, rule: str = "global", tolerance: float = 0.0,
+         k0: int | None = None, rule: StopRule = "global", tolerance: float = 0.0,
          **weight_options) -> IrocSelection:
     """Rank by certified D-optimal weight and choose k by ``rule``.
 
@@ -143,8 +147,7 @@ def iroc(info: CandidateInformation, design: DOptimalDesign | None = None,
         rule: "global" (default, max of the whole curve) or "paper" (first decrease).
         tolerance: with "global", accept the smallest k within this fraction of the max.
     """
-    if rule not in RULES:
-        raise PlanecalError(f"unknown IROC stop rule {rule!r}; valid: {', '.join(RULES)}")
+    check_choice("IROC stop rule", rule, StopRule)
     if not 0.0 <= tolerance < 1.0:
         raise PlanecalError(f"IROC tolerance must be in [0, 1); got {tolerance}")
     k0 = info.min_postures if k0 is None else int(k0)

@@ -89,6 +89,36 @@ class Pool:
                 out[side] = ChainPostures(self.q[np.ix_(rows, cols)], rows)
         return out
 
+    def postures(self, path: Path | None = None) -> PoolPostures:
+        """The selection's view: every candidate's chain posture (N, 15) and chain."""
+        q_chain = np.zeros((len(self), 15))
+        for cp in self.chain_postures().values():
+            q_chain[cp.rows] = cp.q
+        return PoolPostures(q_chain, np.asarray(self.chain).astype(str), path)
+
+
+@dataclass(frozen=True)
+class PoolPostures:
+    """The selection's view of a pool: each candidate's chain posture and chain, one row each.
+
+    Attributes:
+        q_chain: (N, 15) joint angles [rad] of each candidate's chain, in chain order.
+        sides: (N,) chain of each candidate.
+        path: the file they came from (None when built in memory).
+    """
+
+    q_chain: np.ndarray
+    sides: np.ndarray
+    path: Path | None = None
+
+    @property
+    def n(self) -> int:
+        return len(self.sides)
+
+    def rows(self, side: str) -> np.ndarray:
+        """Pool indices of the candidates of one chain."""
+        return np.flatnonzero(self.sides == side)
+
 
 _PER_ROW = {"q": None, "base_pose": 7, "chain": 0, "target": 0, "contact_offset": 7,
             "ik_residual": 0, "com_margin_m": 0, "clearance_m": 0, "yaw_rad": 0, "attempt": 0}

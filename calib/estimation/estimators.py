@@ -22,6 +22,7 @@ the gripper of a real rig are not part of the robot's error model.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -36,18 +37,21 @@ from planecal.calib.model.identifiability import (
     base_parameters,
     random_contact_postures,
 )
-from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.calib.model.plane_contact import PlaneContactModel, Postures
-from planecal.errors import PlanecalError
+from planecal.errors import PlanecalError, check_choice
 from planecal.models.geometric_errors import ErrorSigmas
 from planecal.models.parameters import is_plane_parameter
+from planecal.models.tree import rotation_parameter
 
-METHOD_NAMES = ("map", "lm", "offsets", "plane")
-NOISE_KINDS = ("contact", "encoder")
+MethodName = Literal["map", "lm", "offsets", "plane"]
+METHOD_NAMES: tuple[str, ...] = get_args(MethodName)
+NoiseKind = Literal["contact", "encoder"]
+"""The noise that weighs the data against the prior in "map"."""
+NOISE_KINDS: tuple[str, ...] = get_args(NoiseKind)
 FLAT_PRIOR = ("*_plane.*", "*_contact.roll", "*_contact.pitch")
 """Parameters of the rig, not of the robot: no prior (the contact height keeps one, since only
 its sum with the plane height is observable)."""
-_AXIS_COMPONENT = {"JointModelRX": "phix", "JointModelRY": "phiy", "JointModelRZ": "phiz"}
 
 
 @dataclass(frozen=True)
@@ -62,20 +66,19 @@ class Method:
         sigmas: "map" only: prior standard deviations of the robot's parameters.
     """
 
-    name: str = "map"
-    weighting: str = "gls"
-    noise: str = "contact"
+    name: MethodName = "map"
+    weighting: Weighting = "gls"
+    noise: NoiseKind = "contact"
     noise_sigma: float = 0.002
     sigmas: ErrorSigmas = ErrorSigmas()
 
     def __post_init__(self):
-        if self.name not in METHOD_NAMES:
-            raise PlanecalError(f"unknown method {self.name!r}; valid: {', '.join(METHOD_NAMES)}")
+        check_choice("method", self.name, MethodName)
+        check_choice("weighting", self.weighting, Weighting)
         if self.name == "map" and self.weighting != "gls":
             raise PlanecalError("method 'map' weighs the data by their propagated encoder "
                                 "noise (gls); use weighting 'gls'")
-        if self.noise not in NOISE_KINDS:
-            raise PlanecalError(f"unknown noise {self.noise!r}; valid: {', '.join(NOISE_KINDS)}")
+        check_choice("noise", self.noise, NoiseKind)
         if not (np.isfinite(self.noise_sigma) and self.noise_sigma > 0):
             raise PlanecalError(f"noise_sigma must be > 0; got {self.noise_sigma}")
 
@@ -150,6 +153,5 @@ def _columns(name: str, model: PlaneContactModel) -> np.ndarray | None:
     if name == "offsets":
         for cm in model.chains.values():
             for j in cm.joint_names:
-                kind = cm.model.joints[cm.model.getJointId(j)].shortname()
-                keep.add(f"{j}.{_AXIS_COMPONENT[kind]}")
+                keep.add(f"{j}.{rotation_parameter(cm.model, cm.model.getJointId(j))}")
     return np.array([i for i, n in enumerate(names) if n in keep])

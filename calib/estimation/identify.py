@@ -15,13 +15,11 @@ import numpy as np
 from planecal.calib.estimation.lm import LMResult, levenberg_marquardt
 from planecal.calib.estimation.prior import GaussianPrior
 from planecal.calib.estimation.residuals import residual_stats
-from planecal.calib.model.identifiability import BaseParameters, analyse
-from planecal.calib.model.noise import NoiseModel
+from planecal.calib.model.identifiability import BaseParameters, analyse, null_directions
+from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.calib.model.plane_contact import PlaneContactModel, Postures
-from planecal.errors import PlanecalError
+from planecal.errors import PlanecalError, check_choice
 from planecal.models.geometric_errors import GeometricErrors
-
-WEIGHTINGS = ("gls", "unweighted")
 
 
 @dataclass(frozen=True)
@@ -42,7 +40,7 @@ class IdentificationProblem:
     base: BaseParameters
     postures: dict[str, np.ndarray]
     noise: NoiseModel
-    weighting: str
+    weighting: Weighting
     prior: GaussianPrior | None = None
 
     @property
@@ -80,7 +78,7 @@ class CalibrationResult:
     iterations: int
     converged: bool
     reason: str
-    weighting: str
+    weighting: Weighting
     cost_history: list[float] = field(default_factory=list)
     chi2_per_dof: float = float("nan")
 
@@ -113,7 +111,7 @@ class CalibrationResult:
 
 
 def build_identification_problem(model: PlaneContactModel, postures: Postures,
-                                 noise: NoiseModel | None = None, weighting: str = "gls",
+                                 noise: NoiseModel | None = None, weighting: Weighting = "gls",
                                  base: BaseParameters | None = None,
                                  prior: GaussianPrior | None = None) -> IdentificationProblem:
     """Validate the data and fix what to estimate.
@@ -127,8 +125,7 @@ def build_identification_problem(model: PlaneContactModel, postures: Postures,
         prior: Gaussian prior on ``base`` (`planecal.calib.estimation.prior`); needs "gls" with a
         known noise.
     """
-    if weighting not in WEIGHTINGS:
-        raise PlanecalError(f"unknown weighting {weighting!r}; valid: {', '.join(WEIGHTINGS)}")
+    check_choice("weighting", weighting, Weighting)
     postures = model.check_postures(postures)
     base = base if base is not None else analyse(model)
     if prior is not None:
@@ -167,13 +164,9 @@ def _with_prior(model, base, postures, noise, weighting, prior) -> Identificatio
     return IdentificationProblem(model, base, postures, noise, weighting, prior)
 
 
-def rank_deficiency(Rb: np.ndarray, tol: float = 1e-8) -> list[int]:
+def rank_deficiency(Rb: np.ndarray) -> list[int]:
     """Indices of the base parameters most involved in each missing direction of ``Rb``."""
-    _, s, Vt = np.linalg.svd(Rb, full_matrices=True)
-    s_all = np.zeros(Rb.shape[1])
-    s_all[: len(s)] = s
-    bad = np.flatnonzero(s_all < tol * max(s_all[0], 1e-300))
-    return sorted({int(np.argmax(np.abs(Vt[k]))) for k in bad})
+    return sorted({int(np.argmax(np.abs(v))) for v in null_directions(Rb)})
 
 
 def solve(problem: IdentificationProblem, max_iterations: int = 100, xtol: float = 1e-10,
@@ -236,7 +229,7 @@ def _whitening(problem: IdentificationProblem, J_q: np.ndarray) -> np.ndarray:
     if problem.weighting == "unweighted":
         return np.broadcast_to(np.eye(3), (M, 3, 3)).copy()
     noise = problem.noise if problem.noise.is_known else NoiseModel(encoder_sigma_rad=1.0)
-    return np.linalg.inv(np.linalg.cholesky(noise.covariances(J_q)))
+    return noise.whitening(J_q)
 
 
 def estimator_covariance(problem: IdentificationProblem, xb: np.ndarray) -> tuple[np.ndarray,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 import scipy.linalg as sl
@@ -20,6 +21,11 @@ from planecal.errors import PlanecalError
 from planecal.models import Bench, joint_limits
 from planecal.models.parameters import ParameterSpace, is_plane_parameter
 
+Remap = Literal["prior", "paper"]
+"""How identified base values become URDF parameters: the paper's (each on its independent
+parameter, the dependent ones at 0) or spread by the error model's variances
+(`BaseParameters.with_prior_remap`)."""
+
 RANK_TOLERANCE = 1e-8
 """|R_kk| / |R_00| below which a pivoted-QR column counts as dependent. On TALOS the diagonal
 falls from ~0.6 to ~1e-14 at the rank, so any value in 1e-12..1e-3 gives the same split."""
@@ -29,6 +35,16 @@ DEFAULT_RANDOM_POSTURES = 100
 """Random contact postures per chain for the identifiability analysis: 300 rows against 108
 columns per chain. The rank is generic: it is reached from about 30 postures on and stays the
 same for any larger random set (tested), so 100 is a margin, not a tuned number."""
+
+
+def null_directions(A: np.ndarray, tolerance: float = RANK_TOLERANCE) -> np.ndarray:
+    """(d, n) unit vectors of the parameter directions the rows of ``A`` (m, n) leave
+    unidentified: right singular vectors whose singular value is at most ``tolerance`` times the
+    largest (all of them past the m-th when m < n). The one rank test of the calibration."""
+    _, s, Vt = np.linalg.svd(A, full_matrices=A.shape[0] < A.shape[1])  # never U of m x m
+    s_all = np.zeros(A.shape[1])
+    s_all[: len(s)] = s
+    return Vt[s_all <= tolerance * max(s_all[0], 1e-300)]
 
 
 @dataclass(frozen=True)

@@ -18,12 +18,12 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from planecal.errors import InvalidName, PlanecalError
+from planecal.errors import PlanecalError
 from planecal.models import Chain, get_chain, load_pinocchio_model
 from planecal.models.lie import ca_rot_axis, ca_so3_exp, ca_z_roll_pitch, inverse, tilt_error
 from planecal.models.parameters import chain_parameter_names
+from planecal.models.tree import joint_step, revolute_axis
 
-_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
 _MAX_BATCH = 4096  # postures per mapped call
 _THREADS = max(1, min(4, os.cpu_count() or 1))
 
@@ -49,15 +49,6 @@ def urdf_origin(model: pin.Model, urdf_joint: str) -> np.ndarray:
             parent = model.frames[f.parentFrame]
             return (parent.placement.inverse() * f.placement).homogeneous
     raise PlanecalError(f"the URDF has no joint {urdf_joint!r} needed by the calibration chains")
-
-
-def frame_placement(model: pin.Model, q: np.ndarray, frame: str) -> np.ndarray:
-    """World (base_link) placement of a frame at full configuration q (Pinocchio order)."""
-    if not model.existFrame(frame):
-        raise InvalidName("frame", frame, [f.name for f in model.frames])
-    data = model.createData()
-    pin.framesForwardKinematics(model, data, q)
-    return data.oMf[model.getFrameId(frame)].homogeneous
 
 
 class ChainModel:
@@ -114,8 +105,7 @@ class ChainModel:
                 if jid >= m.njoints:
                     raise PlanecalError(f"the URDF has no joint {j!r} needed by chain {ch.side!r}")
                 Rj, pj = placed(j)
-                p = p + R @ pj
-                R = R @ Rj @ ca_rot_axis(_AXES[m.joints[jid].shortname()], q[qi[j]])
+                R, p = joint_step(R, p, Rj, pj, revolute_axis(m, jid), q[qi[j]])
             Rj, pj = placed(last_fixed)
             return R @ Rj, p + R @ pj
 

@@ -9,10 +9,16 @@ efficient and its covariance honest.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal, get_args
 
 import numpy as np
 
 from planecal.errors import PlanecalError
+
+Weighting = Literal["gls", "unweighted"]
+"""How contact rows are weighted: "gls" whitens them by the covariance propagated from the
+encoders (this module's `NoiseModel`), "unweighted" takes them as they are."""
+WEIGHTINGS: tuple[str, ...] = get_args(Weighting)
 
 
 @dataclass(frozen=True)
@@ -51,3 +57,17 @@ class NoiseModel:
         S = self.joint_variance * np.einsum("mij,mkj->mik", J_q, J_q)
         S += np.diag(np.square(self.contact_sigma))[None]
         return S
+
+    def whitening(self, J_q: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray:
+        """(M, 3, 3) matrices ``L_i^-1`` with ``L_i L_i^T = Sigma_i``: rows multiplied by them
+        have unit covariance (GLS). ``rows`` names the postures in the error message."""
+        S = self.covariances(J_q)
+        try:
+            return np.linalg.inv(np.linalg.cholesky(S))
+        except np.linalg.LinAlgError:
+            idx = np.arange(len(S)) if rows is None else np.asarray(rows)
+            bad = [int(idx[i]) for i in range(len(S)) if np.linalg.eigvalsh(S[i])[0] <= 0]
+            raise PlanecalError(
+                f"postures {bad[:8]} have a singular measurement covariance (the contact does "
+                "not depend on the joints there); drop them or use weighting 'unweighted'"
+            ) from None

@@ -20,6 +20,19 @@ from planecal.calib.estimation.roundtrip import truth_in_base
 from planecal.campaign.experiment import play_ranked, summarise
 from planecal.campaign.identification_stage import identify_contacts
 from planecal.campaign.selection_stage import select_chain
+from planecal.campaign.stages import (
+    STAGES,
+    BaseCount,
+    ChainSelection,
+    ContactAttempt,
+    ExperimentResult,
+    IdentifiabilityResult,
+    IdentificationResult,
+    PoolResult,
+    SelectionResult,
+    TruthResult,
+    ValidationResult,
+)
 from planecal.campaign.validation import (
     MAX_ATTEMPTS_FACTOR,
     pose6d_validation,
@@ -87,88 +100,97 @@ class Campaign:
         self.bench = scenario.bench.bench()
         self.keys = stage_keys(scenario, self.seed)
         self.timings: dict[str, float] = {}
-        self.results: dict = {}
+        self.results: dict[str, object] = {}
+        """Stage name -> its typed result (`planecal.campaign.stages`), as ``run`` makes them."""
+        from planecal import sim
+
+        self.contact_options = sim.ContactOptions()
+        """How the contacts are played (and so how many encoder samples a record averages)."""
 
     # ---- stages --------------------------------------------------------------------------
 
     def _stage(self, name: str, fn):
+        """The stage's typed result: computed by ``fn`` and written, or read back when resumed
+        (always through its JSON, so both paths give the same result)."""
         key = self.keys[name]
         rec = self.work.finished(name, key)
-        if rec is not None:
-            self.timings[name] = rec["seconds"]
-            return rec["result"]
-        t0 = time.perf_counter()
-        result = fn()
-        seconds = time.perf_counter() - t0
-        self.timings[name] = seconds
-        self.work.finish(name, key, {"seconds": seconds, "result": result})
-        return self.work.finished(name, key)["result"]
+        if rec is None:
+            t0 = time.perf_counter()
+            result = fn()
+            seconds = time.perf_counter() - t0
+            self.work.finish(name, key, {"seconds": seconds, "result": result.to_json_dict()})
+            rec = self.work.finished(name, key)
+        self.timings[name] = rec["seconds"]
+        return STAGES[name].from_json_dict(rec["result"])
 
-    def truth_stage(self) -> dict:
+    def truth_stage(self) -> TruthResult:
         truth = sample_truth(self.sc, self.seed)
         contact = {s: self.bench.contact_in_tool(s) for s in CHAIN_NAMES}
         write_urdf(self.work.path("nominal.urdf"), None, contact, robot_name="talos_nominal")
         write_urdf(self.work.path("truth.urdf"), truth, contact, robot_name="talos_truth")
-        return {"errors": truth.to_json_dict()}
+        return TruthResult(truth)
 
-    def pool_stage(self) -> dict:
+    def pool_stage(self) -> PoolResult:
         from planecal.sim.candidates import build_pool
 
         tick = self.progress("candidates", None)
         _, stats = build_pool(self.sc.candidates, self.work.path("pool"), self.bench,
                               progress=False)
         tick(f"{stats.get('in_pool')} candidates ({stats.get('cache')})")
-        return {k: stats[k] for k in ("in_pool", "requested", "attempts", "acceptance_rate",
-                                      "seconds", "cache", "rejected") if k in stats}
+        return PoolResult(int(stats["in_pool"]),
+                          {k: stats[k] for k in ("requested", "attempts", "acceptance_rate",
+                                                 "seconds", "cache", "rejected") if k in stats})
 
-    def identifiability_stage(self) -> dict:
+    def identifiability_stage(self) -> IdentifiabilityResult:
         out = {}
         full = build_model(self.bench)
         for label, sides in [(s, (s,)) for s in CHAIN_NAMES] + [("combined", CHAIN_NAMES)]:
             m = build_model(self.bench, sides, full.chains[sides[0]].model)
             b = analyse(m, seed=self.seed)
-            out[label] = {"n_params": m.space.size, "n_base": b.n_base,
-                          "n_base_joints_only": analyse(m, seed=self.seed,
-                                                        joints_only=True).n_base}
-        return out
+            out[label] = BaseCount(m.space.size, b.n_base,
+                                   analyse(m, seed=self.seed, joints_only=True).n_base)
+        return IdentifiabilityResult(out)
 
-    def selection_stage(self) -> dict:
+    def selection_stage(self) -> SelectionResult:
+        from planecal.calib.design.pool import load_pool
         from planecal.plots.selection import write_selection_figures
-        from planecal.pool_file import read_pool
 
-        postures = read_pool(self.work.path("pool", "pool.npz"))
+        path = self.work.path("pool", "pool.npz")
+        postures = load_pool(path).postures(path)
         out = {}
         for side in self.sc.candidates.chains:
             tick = self.progress(f"selection {side}", None)
             sel, rows, summary = select_chain(postures, side, self.sc.selection, self.seed)
             write_selection_figures(sel, self.work.root / "figures")
-            out[side] = summary
+            out[side] = ChainSelection.from_json_dict(summary)
             tick(f"k = {summary['k']}")
-        return out
+        return SelectionResult(out)
 
-    def experiment_stage(self, selection: dict) -> dict:
+    def experiment_stage(self, selection: SelectionResult) -> ExperimentResult:
         from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
-        ranked = {s: selection[s]["ranked_rows"] for s in selection}
-        wanted = {s: selection[s]["k"] for s in selection}
+        ranked = {s: c.ranked_rows for s, c in selection.chains.items()}
+        wanted = {s: c.k for s, c in selection.chains.items()}
         robot = self._robot(self.truth())
         tick = self.progress("contacts", sum(wanted.values()))
         contacts = play_ranked(robot, pool, ranked, wanted, self.work, self.seed,
-                               self.keys["contact"], progress=tick)
-        return {"summary": summarise(contacts),
-                "contacts": [{k: c[k] for k in ("side", "row", "success", "reason")}
-                             for c in contacts]}
+                               self.keys["contact"], contact_options=self.contact_options,
+                               progress=tick)
+        return ExperimentResult(summarise(contacts),
+                                [ContactAttempt(c["side"], int(c["row"]), bool(c["success"]),
+                                                c["reason"]) for c in contacts])
 
-    def identification_stage(self) -> dict:
-        contacts = [self.work.read_json(f"contacts/{c['side']}_{c['row']:05d}.json")
-                    for c in self.results["experiment"]["contacts"]]
+    def identification_stage(self) -> IdentificationResult:
+        contacts = [self.work.read_json(f"contacts/{c.stem}.json")
+                    for c in self.results["experiment"].contacts]
         model = build_model(self.bench)
         base = analyse(model, seed=self.seed)
         if self.sc.identification.remap == "prior":
             sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
             base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
-        noise = self.sc.identification.noise(self.sc.experiment, _samples_averaged())
+        noise = self.sc.identification.noise(self.sc.experiment,
+                                             self.contact_options.samples_averaged)
         res, used, rejected, estimator = identify_contacts(model, base, contacts, noise,
                                                 self.sc.identification.weighting)
         contact = {s: self.bench.contact_in_tool(s) for s in CHAIN_NAMES}
@@ -180,26 +202,22 @@ class Campaign:
         self.work.write_npz("identification.npz", {
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
-        return {
-            "result": {**res.to_json_dict(), "estimator": estimator},
-            "used": [[c["side"], c["row"]] for c in used],
-            "rejected": [{"side": c["side"], "row": c["row"], "d2": c["d2"],
-                          "d2_threshold": c["d2_threshold"],
-                          "truly_three_point": (c.get("truth") or {}).get("three_point")}
-                         for c in rejected],
-            "recovery": {"nees": res.nees(xb_true), "dof": res.base.n_base,
-                         "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
-                         "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))},
-        }
+        return IdentificationResult(
+            result={**res.to_json_dict(), "estimator": estimator},
+            used=[(c["side"], c["row"]) for c in used],
+            rejected=[{"side": c["side"], "row": c["row"], "d2": c["d2"],
+                       "d2_threshold": c["d2_threshold"],
+                       "truly_three_point": (c.get("truth") or {}).get("three_point")}
+                      for c in rejected],
+            recovery={"nees": res.nees(xb_true), "dof": res.base.n_base,
+                      "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
+                      "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
 
-    def validation_stage(self) -> dict:
+    def validation_stage(self) -> ValidationResult:
         from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
-        played = {}
-        for c in self.results["experiment"]["contacts"]:
-            played.setdefault(c["side"], []).append(c["row"])
-        rows = unseen_rows(pool, played, self.seed)
+        rows = unseen_rows(pool, self.results["experiment"].played(), self.seed)
         models = self.belief_models()
         robot = self._robot(self.truth())
         n = self.sc.validation.postures_per_chain
@@ -208,15 +226,15 @@ class Campaign:
                                  self.keys["validation"], wanted=n, progress=tick)
         pose6d = pose6d_validation(build_model(self.bench), models,
                                    self.sc.validation.pose6d_postures, self.seed + 5)
-        return {"touch": touch, "pose6d": pose6d}
+        return ValidationResult(touch, pose6d)
 
     # ---- helpers -------------------------------------------------------------------------
 
     def truth(self) -> GeometricErrors:
-        return GeometricErrors.from_json_dict(self.results["truth"]["errors"])
+        return self.results["truth"].errors
 
     def belief_models(self) -> dict[str, GeometricErrors]:
-        ident = GeometricErrors.from_json_dict(self.results["identification"]["result"]["errors"])
+        ident = self.results["identification"].errors
         return {"nominal": GeometricErrors.zero(), "calibrated": ident, "truth": self.truth()}
 
     def _robot(self, truth: GeometricErrors):
@@ -232,24 +250,16 @@ class Campaign:
 
     # ---- the whole campaign --------------------------------------------------------------
 
-    def run(self) -> dict:
+    def run(self) -> dict[str, object]:
         t0 = time.perf_counter()
         r = self.results
         r["truth"] = self._stage("truth", self.truth_stage)
         r["pool"] = self._stage("pool", self.pool_stage)
         r["identifiability"] = self._stage("identifiability", self.identifiability_stage)
         r["selection"] = self._stage("selection", self.selection_stage)
-        r["experiment"] = self._stage("experiment", lambda: self.experiment_stage(r["selection"]))
+        r["experiment"] = self._stage("experiment",
+                                      lambda: self.experiment_stage(r["selection"]))
         r["identification"] = self._stage("identification", self.identification_stage)
         r["validation"] = self._stage("validation", self.validation_stage)
         self.timings["total_this_run"] = time.perf_counter() - t0
         return r
-
-
-def _samples_averaged() -> int:
-    """Encoder samples the controller averages into one recorded posture: its noise is
-    sqrt(n) smaller than one sample's."""
-    from planecal import sim
-
-    o = sim.ContactOptions()
-    return max(1, int(round(o.record_window_s / o.control_period_s)))

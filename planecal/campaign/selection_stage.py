@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from planecal.calib.design.pool import PoolPostures
 from planecal.config import SelectionConfig
-from planecal.pool_file import PoolPostures
 from planecal.selection import ModelSelection, SelectionOptions, select_model
 
 

@@ -41,24 +41,30 @@ def chains_arg(text: str) -> tuple[str, ...]:
     return sides
 
 
-def positive_int(text: str) -> int:
+def _number(text: str, kind, valid, what: str):
+    """``kind(text)`` if it parses and ``valid`` holds, else an argparse error naming ``what``."""
     try:
-        v = int(text)
+        v = kind(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+        raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+    if not valid(v):
+        raise argparse.ArgumentTypeError(f"expected {what}, got {v}")
     return v
+
+
+def positive_int(text: str) -> int:
+    return _number(text, int, lambda v: v > 0, "a positive integer")
 
 
 def nonneg_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not np.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number >= 0, got {v}")
-    return v
+    return _number(text, float, lambda v: np.isfinite(v) and v >= 0, "a finite number >= 0")
+
+
+def add_scenario_arguments(p: argparse.ArgumentParser, scenario_help: str,
+                           out_help: str) -> None:
+    """The positional SCENARIO.toml and the required ``--out DIR`` of scenario commands."""
+    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help=scenario_help)
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help=out_help)
 
 
 def _default(o):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from planecal.commands._common import print_json
+from planecal.commands._common import add_scenario_arguments, print_json
 
 
 def add_parser(sub) -> None:
@@ -17,9 +17,7 @@ def add_parser(sub) -> None:
                     "controller, identify both chains jointly, validate against the truth and "
                     "write report.json, report.md, figures/, the three URDFs and recording.rrd "
                     "into DIR. Each finished contact and stage is written as it completes.")
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml",
-                   help="scenario file (see scenarios/)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="campaign folder")
+    add_scenario_arguments(p, "scenario file (see scenarios/)", "campaign folder")
     p.add_argument("--seed", type=int, default=None,
                    help="campaign seed (default: the scenario's 'seed', else 0)")
     p.add_argument("--resume", action="store_true",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from planecal.commands._common import positive_int, print_json
+from planecal.commands._common import add_scenario_arguments, positive_int, print_json
 
 
 def add_parser(sub) -> None:
@@ -17,8 +17,7 @@ def add_parser(sub) -> None:
                     "checked for joint limits and collisions. Writes DIR/pool.npz and "
                     "DIR/pool_stats.json; cached under $PLANECAL_CACHE (default "
                     "~/.cache/planecal).")
-    p.add_argument("scenario", metavar="SCENARIO.toml", help="scenario file ([candidates] table)")
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    add_scenario_arguments(p, "scenario file ([candidates] table)", "output directory")
     p.add_argument("--workers", type=positive_int, default=None, metavar="N",
                    help="worker processes (default: all cores)")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write the cache")

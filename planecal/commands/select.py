@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from planecal.commands._common import chains_arg, positive_int, print_json
 
@@ -58,13 +59,13 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from tqdm import tqdm
 
+    from planecal.calib.design.pool import load_pool
     from planecal.errors import PlanecalError
-    from planecal.pool_file import read_pool
     from planecal.selection import SelectionOptions, model_names, save_info, select_model
 
     if args.restarts < 0:
         raise PlanecalError(f"--restarts must be >= 0; got {args.restarts}")
-    pool = read_pool(args.pool)
+    pool = load_pool(args.pool).postures(Path(args.pool))
     opts = SelectionOptions(weighting=args.weighting, efficiency=args.efficiency,
                             rule=args.rule, k0=args.k0, tolerance=args.tolerance,
                             restarts=args.restarts, detmax_k=args.detmax_k, seed=args.seed)

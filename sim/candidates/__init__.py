@@ -19,7 +19,7 @@ from planecal.sim.candidates.collision import Clearance, CollisionScene, free_fl
 from planecal.sim.candidates.config import CandidatesConfig
 from planecal.sim.candidates.generate import TargetState, assemble_pool, generate_pool
 from planecal.sim.candidates.mujoco_check import MujocoCheck
-from planecal.sim.candidates.posture_ik import IKSettings, IKSolution, PostureIK
+from planecal.sim.candidates.posture_ik import IKSettings, PostureIK, PostureSolution
 from planecal.sim.candidates.support import SupportPolygon, footprint_in_sole, support_polygon
 from planecal.sim.candidates.verify import PoolVerification, verify_pool
 from planecal.sim.candidates.wholebody import WholeBodyKinematics
@@ -34,7 +34,7 @@ __all__ = [
     "Clearance",
     "CollisionScene",
     "IKSettings",
-    "IKSolution",
+    "PostureSolution",
     "MujocoCheck",
     "PoolVerification",
     "PostureIK",

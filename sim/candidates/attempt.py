@@ -31,7 +31,6 @@ REJECTIONS = ("ik_infeasible", "ik_iteration_limit", "ik_hand_reversed", "ik_tim
               "ik_failed", "joint_limits", "com_margin", "torque_limit", "self_collision",
               "table_collision")
 """Rejection reasons, in the order the checks run (an attempt counts under its first failure)."""
-OUTCOMES = (ACCEPTED, *REJECTIONS)
 RESIDUAL_TOLERANCE = 1e-9
 """Largest accepted violation [m, rad] of the IK's equality constraints (feet and contact)."""
 BOUND_TOLERANCE_RAD = 1e-7

@@ -54,8 +54,10 @@ REVERSED_STATUS = "Contact_Normal_Reversed"
 
 
 @dataclass(frozen=True)
-class IKSolution:
-    """One solve. ``q`` holds every revolute joint in Pinocchio order [rad]."""
+class PostureSolution:
+    """One IPOPT solve of the contact IK (not the differential IK's `planecal.sim.IKSolution`).
+
+    ``q`` holds every revolute joint in Pinocchio order [rad]."""
 
     status: str
     """IPOPT's return status."""
@@ -203,7 +205,7 @@ class PostureIK:
             poses.append(np.r_[F[:3, 3] - R_wb @ p, pin.log3(R_wb)])
         return 0.5 * (poses[0] + poses[1])
 
-    def solve(self, target_xy: np.ndarray, q_ref: np.ndarray) -> IKSolution:
+    def solve(self, target_xy: np.ndarray, q_ref: np.ndarray) -> PostureSolution:
         """Posture touching the table at ``target_xy`` [m] (plane frame), near draw ``q_ref``.
 
         Two phases: ``check_iteration`` IPOPT iterations from the draw; an unfinished solve
@@ -235,7 +237,7 @@ class PostureIK:
         q = self.fixed_q.copy()
         q[self.free] = x[6:]
         quat = pin.Quaternion(pin.exp3(x[3:6])).coeffs()  # xyzw
-        return IKSolution(
+        return PostureSolution(
             status=status, q=q, base_pose=np.r_[x[0:3], quat],
             residual=float(max(np.abs(g[:self._n_eq]).max(), g[self._contact_rows].max())),
             com_margin_m=float(self.polygon.margin_m(com_xy)), yaw_rad=float(yaw[0]),

@@ -77,10 +77,4 @@ def footprint_in_sole(side: str) -> np.ndarray:
 
 def support_polygon(bench: Bench | None = None) -> SupportPolygon:
     """Support polygon of both feet at the bench's standing placements."""
-    bench = bench or Bench()
-    pts = []
-    for side in ("left", "right"):
-        F = bench.foot_in_world(side)
-        pts.append(footprint_in_sole(side) @ F[:2, :2].T + F[:2, 3])
-    pts = np.vstack(pts)
-    return polygon_from_vertices(pts[ConvexHull(pts).vertices])
+    return polygon_from_vertices((bench or Bench()).support_vertices(footprint_in_sole))

@@ -16,9 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.errors import InvalidName, PlanecalError
-from planecal.models.lie import ca_rot_axis
-
-_AXES = {"JointModelRX": 0, "JointModelRY": 1, "JointModelRZ": 2}
+from planecal.models.tree import joint_step, revolute_axis
 
 Placement = tuple[ca.SX, ca.SX]
 """(R (3x3), p (3,)) of a frame in ``base_link``."""
@@ -32,11 +30,7 @@ class WholeBodyKinematics:
     """
 
     def __init__(self, model: pin.Model):
-        for j in range(1, model.njoints):
-            if model.joints[j].shortname() not in _AXES:
-                raise PlanecalError(f"joint {model.names[j]!r} is a "
-                                    f"{model.joints[j].shortname()}; only revolute X/Y/Z joints "
-                                    "are supported by the whole-body kinematics")
+        self._axes = [revolute_axis(model, j) for j in range(1, model.njoints)]
         self.model = model
         self.joint_names: tuple[str, ...] = tuple(model.names[1:])
         # joint 0 (the root, base_link) carries the pelvis's own inertia in a fixed-base model
@@ -61,8 +55,8 @@ class WholeBodyKinematics:
         for j in range(1, m.njoints):
             Rp, pp = out[m.parents[j]]
             M = m.jointPlacements[j]
-            R = Rp @ ca.DM(M.rotation) @ ca_rot_axis(_AXES[m.joints[j].shortname()], q[j - 1])
-            out.append((R, pp + Rp @ ca.DM(M.translation)))
+            out.append(joint_step(Rp, pp, ca.DM(M.rotation), ca.DM(M.translation),
+                                  self._axes[j - 1], q[j - 1]))
         return out
 
     def frame_placements(self, q, frames: Sequence[str],
@@ -120,7 +114,7 @@ class WholeBodyKinematics:
         for name in joint_names:
             j = m.getJointId(name)
             R, p = joints[j]
-            axis = R[:, _AXES[m.joints[j].shortname()]]
+            axis = R[:, self._axes[j - 1]]
             out.append(-ca.dot(axis, ca.cross(moment[j] - mass[j] * p, g_base)))
         return ca.vertcat(*out)
 

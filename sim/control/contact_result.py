@@ -5,6 +5,7 @@ the time series. Every outcome is a result, never an exception.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -24,7 +25,9 @@ REASONS = {
 }
 """The fixed vocabulary of `ContactResult.reason`, with what each means."""
 
-PHASES = ("free", "descend", "align", "record", "release", "done")
+Phase = Literal["free", "descend", "align", "record", "release", "done"]
+"""A controller phase."""
+PHASES: tuple[str, ...] = get_args(Phase)
 """Controller phases, in order; `TimeSeries.phase` holds indices into this tuple."""
 
 

@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.models import get_chain
+from planecal.models.chains import classify_joint
 from planecal.models.statics import arm_torque_ratio
 from planecal.sim.ik.kkt import bounded_kkt, clamped
 from planecal.sim.ik.planning_model import PlanningModel
@@ -57,25 +58,26 @@ class WholeBodyIK:
         self._upper = np.full(n, np.inf)
         for j in robot.joint_names:
             iv, iq = robot.idx_v(j), robot.idx_q(j)
-            body = j.startswith(("leg_", "torso_"))
-            self._damping[iv] += o.leg_damping if j.startswith("leg_") else 0.0
+            role, _, number = classify_joint(j)
+            body = role in ("leg", "torso")
+            self._damping[iv] += o.leg_damping if role == "leg" else 0.0
             self._posture_w2[iv] = (o.body_posture_weight if body else o.arm_posture_weight) ** 2
             self._lower[iv] = robot.lower[iq] + o.limit_margin_rad
             self._upper[iv] = robot.upper[iq] - o.limit_margin_rad
-            if j.startswith("leg_") and j.endswith("_4_joint"):
+            if role == "leg" and number == 4:
                 self._lower[iv] = max(self._lower[iv], o.min_knee_rad)
-            if j.startswith("arm_") and j.endswith("_4_joint"):
+            if role == "arm" and number == 4:
                 self._upper[iv] = min(self._upper[iv], -o.min_elbow_rad)
-            if j.startswith("leg_") and j.endswith(("_1_joint", "_2_joint")):
+            if role == "leg" and number in (1, 2):
                 self._lower[iv] = max(self._lower[iv], -o.hip_twist_rad)
                 self._upper[iv] = min(self._upper[iv], o.hip_twist_rad)
-            if j.startswith("arm_") and j.endswith("_1_joint"):
+            if role == "arm" and number == 1:
                 self._lower[iv] = max(self._lower[iv], -o.shoulder_yaw_rad)
                 self._upper[iv] = min(self._upper[iv], o.shoulder_yaw_rad)
         self._damping[:6] += o.leg_damping
         self._com_box = np.asarray(o.com_box_m, dtype=float)
         self._q_of_v = np.r_[np.full(6, -1), [robot.idx_q(j) for j in robot.joint_names]]
-        self._arm_v = {s: np.array([robot.idx_v(f"arm_{s}_{i}_joint") for i in range(1, 8)])
+        self._arm_v = {s: np.array([robot.idx_v(j) for j in get_chain(s).arm_joints])
                        for s in ("left", "right")}
         self.last_scale = 1.0
         """Factor the last `step` was scaled down by to respect the step bound."""
@@ -115,8 +117,9 @@ class WholeBodyIK:
     def active_indices(self, side: str, joints: tuple[str, ...] | None = None) -> np.ndarray:
         """Velocity indices that move: base, both legs, torso and the ``side`` arm by default."""
         if joints is None:
-            joints = tuple(j for j in self.robot.joint_names if j.startswith(("leg_", "torso_")))
-            joints += tuple(f"arm_{side}_{i}_joint" for i in range(1, 8))
+            joints = tuple(j for j in self.robot.joint_names
+                           if classify_joint(j).role in ("leg", "torso"))
+            joints += get_chain(side).arm_joints
         return np.unique(np.r_[np.arange(6), [self.robot.idx_v(j) for j in joints]])
 
     # ---- tasks ---------------------------------------------------------------------------
@@ -303,7 +306,7 @@ class WholeBodyIK:
         """The configuration nearest ``q`` (legs and base moving) with both soles in place."""
         r = self.robot
         active = self.active_indices("left", tuple(j for j in r.joint_names
-                                                   if j.startswith("leg_")))
+                                                   if classify_joint(j).role == "leg"))
         q0, q = q.copy(), q.copy()
         for _ in range(iterations):
             v = self.step(q, [], active, q0, posture_weight=1.0)
@@ -315,7 +318,7 @@ class WholeBodyIK:
     def out_of_bounds(self, q: np.ndarray) -> list[str]:
         """Joints outside the IK's bounds (limits less the margin, knee flexion)."""
         r = self.robot
-        return [j for j in r.joint_names if not j.startswith(("head", "gripper"))
+        return [j for j in r.joint_names if classify_joint(j).role != "other"
                 and not (self._lower[r.idx_v(j)] - 1e-9 <= q[r.idx_q(j)]
                          <= self._upper[r.idx_v(j)] + 1e-9)]
 

@@ -85,7 +85,7 @@ def counterweight(ik: WholeBodyIK, q: np.ndarray, side: str, com_xy: np.ndarray,
     """
     r = ik.robot
     other = "right" if get_chain(side).side == "left" else "left"
-    names = [f"arm_{other}_{i}_joint" for i in range(1, 8)]
+    names = list(get_chain(other).arm_joints)
     iv = np.array([r.idx_v(n) for n in names])
     iq = np.array([r.idx_q(n) for n in names])
     lo = r.lower[iq] + COUNTERWEIGHT_MARGIN_RAD

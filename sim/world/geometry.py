@@ -111,13 +111,7 @@ def sole_polygon(scene: Scene, side: str, band_m: float = 0.002) -> np.ndarray:
 
 def support_polygon(scene: Scene) -> np.ndarray:
     """(k, 2) convex hull [m] of both soles at their standing placements, in the world."""
-    pts = []
-    for side in ("left", "right"):
-        F = scene.bench.foot_in_world(side)
-        P = sole_polygon(scene, side)
-        pts.append(P @ F[:2, :2].T + F[:2, 3])
-    P = np.vstack(pts)
-    return P[ConvexHull(P).vertices]
+    return scene.bench.support_vertices(lambda side: sole_polygon(scene, side))
 
 
 def inward_normals(polygon: np.ndarray) -> np.ndarray:

@@ -38,8 +38,8 @@ def plane_in_sole(bench: Bench, models: dict[str, GeometricErrors]) -> dict:
 
 def build_report(c: Campaign) -> dict:
     r = c.results
-    ident = r["identification"]["result"]
-    touch = r["validation"]["touch"]
+    ident = r["identification"].result
+    touch = r["validation"].touch
     models = c.belief_models()
     validation = {}
     for label in ("nominal", "calibrated", "truth_floor"):
@@ -56,31 +56,31 @@ def build_report(c: Campaign) -> dict:
     if pred:
         pn, pc = (validation["prediction"][k]["z_mm"] for k in ("nominal", "calibrated"))
         validation["prediction"]["z_improvement"] = pn / pc if pn and pc else None
-    validation["pose6d"] = r["validation"]["pose6d"]
+    validation["pose6d"] = r["validation"].pose6d
     stage_s = {k: v for k, v in c.timings.items() if k != "total_this_run"}
     return {
         "scenario": {"name": c.sc.name, "path": str(c.sc.path), "description": c.sc.description,
                      "tables": scenario_dict(c.sc)},
         "seed": c.seed,
         "versions": versions(),
-        "identifiability": r["identifiability"],
-        "selection": r["selection"],
-        "pool": r["pool"],
-        "experiment": r["experiment"]["summary"],
+        "identifiability": r["identifiability"].to_json_dict(),
+        "selection": r["selection"].to_json_dict(),
+        "pool": r["pool"].to_json_dict(),
+        "experiment": r["experiment"].summary,
         "identification": {
             "before": {k: ident["residuals"]["before"]["all"]["rms"][k] for k in _ZRP},
             "after": {k: ident["residuals"]["after"]["all"]["rms"][k] for k in _ZRP},
             "per_chain": {s: {"before": ident["residuals"]["before"][s],
                               "after": ident["residuals"]["after"][s]}
                           for s in CHAIN_NAMES if s in ident["residuals"]["after"]},
-            "n_used": len(r["identification"]["used"]),
-            "rejected": r["identification"]["rejected"],
+            "n_used": len(r["identification"].used),
+            "rejected": r["identification"].rejected,
             **{k: ident[k] for k in ("n_base", "weighting", "iterations", "converged", "reason",
                                      "condition_number", "chi2_per_dof")},
             "estimator": ident.get("estimator", "levenberg_marquardt"),
         },
         "validation": validation,
-        "recovery": r["identification"]["recovery"],
+        "recovery": r["identification"].recovery,
         "plane_in_sole": plane_in_sole(c.bench, {"nominal": models["nominal"],
                                                  "truth": models["truth"],
                                                  "identified": models["calibrated"]}),

@@ -1,57 +1,19 @@
-"""The selection's view of a candidate pool (chain postures and their chains), and synthetic pools.
+"""Synthetic pools for developing and testing the selection without generating a real pool.
 
-The file format is `planecal.calib.design.pool` (written by `planecal candidates`). Selection needs
-only each
-candidate's chain posture and chain; `read_pool` loads and validates a pool file and returns that
-view. `synthetic_pool` makes exact nominal contacts of random in-limit joint draws (no balance,
-no collision check): enough to develop and test selection without generating a real pool.
+`synthetic_pool` makes exact nominal contacts of random in-limit joint draws (no balance, no
+collision check) as the selection's view (`planecal.calib.design.pool.PoolPostures`);
+`write_pool` writes such postures as a pool file (`planecal.calib.design.pool`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from planecal.calib.design.pool import Pool, load_pool, save_pool
+from planecal.calib.design.pool import Pool, PoolPostures, save_pool
 from planecal.models import CHAIN_NAMES, Bench, get_chain, half_sitting, half_sitting_base_pose
 from planecal.models.talos import joint_limits
-
-
-@dataclass(frozen=True)
-class PoolPostures:
-    """The chain postures of a pool, one row per candidate.
-
-    Attributes:
-        q_chain: (N, 15) joint angles [rad] of each candidate's chain, in chain order.
-        sides: (N,) chain of each candidate.
-        path: the file they came from (None when built in memory).
-    """
-
-    q_chain: np.ndarray
-    sides: np.ndarray
-    path: Path | None = None
-
-    @classmethod
-    def from_pool(cls, pool: Pool, path: Path | None = None) -> PoolPostures:
-        q_chain = np.zeros((len(pool), 15))
-        for cp in pool.chain_postures().values():
-            q_chain[cp.rows] = cp.q
-        return cls(q_chain, np.asarray(pool.chain).astype(str), path)
-
-    @property
-    def n(self) -> int:
-        return len(self.sides)
-
-    def rows(self, side: str) -> np.ndarray:
-        """Pool indices of the candidates of one chain."""
-        return np.flatnonzero(self.sides == side)
-
-
-def read_pool(path: str | Path) -> PoolPostures:
-    """Load and validate a pool file (`planecal.calib.load_pool`) and return its chain postures."""
-    return PoolPostures.from_pool(load_pool(path), Path(path))
 
 
 def synthetic_pool(n: int, seed: int = 0, model=None) -> PoolPostures:

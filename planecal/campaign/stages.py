@@ -1,0 +1,181 @@
+"""What each campaign stage hands to the next: typed results with their JSON form.
+
+A stage's result is written to ``stages/<stage>.json`` (``to_json_dict``) and every later stage
+reads it back through ``from_json_dict``, whether it was computed in this run or resumed: the
+two paths cannot differ. Fields that later stages use are typed; the rest of a stage's record
+(numbers for the report only) travels as ``details``, unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from planecal.models.geometric_errors import GeometricErrors
+
+
+@dataclass(frozen=True)
+class TruthResult:
+    """The injected geometric errors of the campaign."""
+
+    errors: GeometricErrors
+
+    def to_json_dict(self) -> dict:
+        return {"errors": self.errors.to_json_dict()}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> TruthResult:
+        return cls(GeometricErrors.from_json_dict(d["errors"]))
+
+
+@dataclass(frozen=True)
+class PoolResult:
+    """The candidate pool's statistics (the pool itself is ``pool/pool.npz``)."""
+
+    in_pool: int
+    details: dict[str, Any] = field(default_factory=dict)
+    """requested, attempts, acceptance_rate, seconds, cache, rejected (as the generator says)."""
+
+    def to_json_dict(self) -> dict:
+        return {"in_pool": self.in_pool, **self.details}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> PoolResult:
+        d = dict(d)
+        return cls(int(d.pop("in_pool")), d)
+
+
+@dataclass(frozen=True)
+class BaseCount:
+    """Parameters and base parameters of one model (a chain, or both with the torso shared)."""
+
+    n_params: int
+    n_base: int
+    n_base_joints_only: int
+
+
+@dataclass(frozen=True)
+class IdentifiabilityResult:
+    counts: dict[str, BaseCount]
+    """``left``, ``right`` and ``combined``."""
+
+    def to_json_dict(self) -> dict:
+        return {k: vars(v).copy() for k, v in self.counts.items()}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> IdentifiabilityResult:
+        return cls({k: BaseCount(**v) for k, v in d.items()})
+
+
+@dataclass(frozen=True)
+class ChainSelection:
+    """What one chain plays: ``k`` postures, from the ranking of its pool rows."""
+
+    k: int
+    ranked_rows: list[int]
+    """Pool rows, best first: the first ``k`` are the design, the rest its replacements."""
+    details: dict[str, Any] = field(default_factory=dict)
+    """The selection's record for the report (O1, bound, efficiency, rule, DETMAX...)."""
+
+    def to_json_dict(self) -> dict:
+        return {"k": self.k, **self.details, "ranked_rows": list(self.ranked_rows)}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> ChainSelection:
+        d = dict(d)
+        return cls(int(d.pop("k")), [int(r) for r in d.pop("ranked_rows")], d)
+
+
+@dataclass(frozen=True)
+class SelectionResult:
+    chains: dict[str, ChainSelection]
+
+    def to_json_dict(self) -> dict:
+        return {s: c.to_json_dict() for s, c in self.chains.items()}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> SelectionResult:
+        return cls({s: ChainSelection.from_json_dict(v) for s, v in d.items()})
+
+
+@dataclass(frozen=True)
+class ContactAttempt:
+    """One played candidate (its full record is ``contacts/<side>_<row>.json``)."""
+
+    side: str
+    row: int
+    success: bool
+    reason: str
+
+    @property
+    def stem(self) -> str:
+        """File stem of its records under ``contacts/``."""
+        return f"{self.side}_{self.row:05d}"
+
+
+@dataclass(frozen=True)
+class ExperimentResult:
+    summary: dict[str, Any]
+    """Counts by outcome and what the truth says of the declared contacts (report.json)."""
+    contacts: list[ContactAttempt]
+
+    def played(self) -> dict[str, list[int]]:
+        """Pool rows each chain attempted (successful or not)."""
+        out: dict[str, list[int]] = {}
+        for c in self.contacts:
+            out.setdefault(c.side, []).append(c.row)
+        return out
+
+    def to_json_dict(self) -> dict:
+        return {"summary": self.summary, "contacts": [vars(c).copy() for c in self.contacts]}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> ExperimentResult:
+        return cls(d["summary"], [ContactAttempt(**c) for c in d["contacts"]])
+
+
+@dataclass(frozen=True)
+class IdentificationResult:
+    """The joint identification: the estimate (URDF-level errors included), which contacts it
+    used or rejected, and its recovery against the truth."""
+
+    result: dict[str, Any]
+    """`planecal.calib.CalibrationResult.to_json_dict` plus the ``estimator`` used."""
+    used: list[tuple[str, int]]
+    rejected: list[dict[str, Any]]
+    recovery: dict[str, Any]
+
+    @property
+    def errors(self) -> GeometricErrors:
+        """The identified geometric errors (what ``calibrated.urdf`` holds)."""
+        return GeometricErrors.from_json_dict(self.result["errors"])
+
+    def to_json_dict(self) -> dict:
+        return {"result": self.result, "used": [list(u) for u in self.used],
+                "rejected": self.rejected, "recovery": self.recovery}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> IdentificationResult:
+        return cls(d["result"], [(s, int(r)) for s, r in d["used"]], d["rejected"],
+                   d["recovery"])
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    touch: dict[str, Any]
+    """Touch and prediction errors per model over the held postures (`touch_validation`)."""
+    pose6d: dict[str, Any]
+    """6D hand-pose errors on random postures (`pose6d_validation`)."""
+
+    def to_json_dict(self) -> dict:
+        return {"touch": self.touch, "pose6d": self.pose6d}
+
+    @classmethod
+    def from_json_dict(cls, d: dict) -> ValidationResult:
+        return cls(d["touch"], d["pose6d"])
+
+
+STAGES = {"truth": TruthResult, "pool": PoolResult, "identifiability": IdentifiabilityResult,
+          "selection": SelectionResult, "experiment": ExperimentResult,
+          "identification": IdentificationResult, "validation": ValidationResult}
+"""Stage name -> its result type, in the order a campaign runs them."""
