@@ -1,6 +1,9 @@
-"""Robot models: where the TALOS description lives, and the calibrated chains."""
+"""Robot models: where the TALOS description lives, the calibrated chains, the bench, and the
+geometric error model (`parameters`, `geometric_errors`, `lie`, `tree`, `urdf`).
 
-from planecal.errors import InvalidName, PlanecalError
+The bottom layer: may import only the basics (`planecal.errors`, `planecal.atomic`).
+"""
+
 from planecal.models.bench import Bench, Gripper, Table, standing_foot_placements
 from planecal.models.chains import CHAIN_NAMES, Chain, get_chain
 from planecal.models.talos import (
@@ -18,8 +21,6 @@ from planecal.models.talos import (
 __all__ = [
     "Bench",
     "Gripper",
-    "InvalidName",
-    "PlanecalError",
     "Table",
     "standing_foot_placements",
     "CHAIN_NAMES",

@@ -2,6 +2,10 @@
 and the paper's contact controller.
 
 Everything MuJoCo lives here; the calibration (`planecal.calib`) never sees inside.
+Subpackages: `world` (the true scene), `ik` (the controller's model and IK), `robot` (servos,
+sensors), `control` (the contact experiment), `candidates` (the candidate pool). May import:
+`planecal.calib`, `planecal.models` and the basics; never the application (`planecal.campaign`,
+commands, plots, scenario).
 """
 
 from planecal.sim.control.batch import ContactSummary, play_targets, random_targets

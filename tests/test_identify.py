@@ -9,7 +9,7 @@ from scipy import stats
 
 from planecal import calib, models
 from planecal.calib.estimation.identify import estimator_covariance
-from planecal.models import PlanecalError
+from planecal.errors import PlanecalError
 
 NOISE = calib.NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.05)))
 
@@ -24,6 +24,12 @@ def _truth_in_base(model, base, seed):
     """A truth the base model represents exactly: base values on independent parameters."""
     xb = base.from_full(calib.GeometricErrors.sample(seed).vector(model.space))
     return xb, calib.GeometricErrors.from_vector(model.space, base.to_full(xb))
+
+
+def _noisy_left_contacts(model, truth, n, seed):
+    """Encoder readings (NOISE) of ``n`` exact left-chain contacts of ``truth``."""
+    exact = calib.contact_postures(model.chains["left"], truth.chain_theta("left"), n, seed=seed)
+    return calib.encoder_readings(exact, NOISE.encoder_sigma_rad, seed=seed + 1)
 
 
 def test_noise_free_contacts_recover_the_true_base_parameters(model, base):
@@ -59,9 +65,7 @@ def test_gls_covariance_is_no_larger_than_the_unweighted_one(left):
     """GLS is the best linear unbiased estimator: C_unweighted - C_gls is positive semidefinite."""
     model, base = left
     _, truth = _truth_in_base(model, base, seed=8)
-    Q = calib.encoder_readings(
-        calib.contact_postures(model.chains["left"], truth.chain_theta("left"), 40, seed=4),
-        NOISE.encoder_sigma_rad, seed=5)
+    Q = _noisy_left_contacts(model, truth, 40, seed=4)
     probs = {w: calib.build_identification_problem(model, {"left": Q}, NOISE, w, base)
              for w in ("gls", "unweighted")}
     res = calib.solve(probs["gls"])
@@ -77,9 +81,7 @@ def test_result_certifies_itself(left):
     """Residuals fall, the chi2 per degree of freedom is ~1, covariance is symmetric PD."""
     model, base = left
     _, truth = _truth_in_base(model, base, seed=9)
-    Q = calib.encoder_readings(
-        calib.contact_postures(model.chains["left"], truth.chain_theta("left"), 60, seed=6),
-        NOISE.encoder_sigma_rad, seed=7)
+    Q = _noisy_left_contacts(model, truth, 60, seed=6)
     res = calib.solve(calib.build_identification_problem(model, {"left": Q}, NOISE, base=base))
     assert res.converged and res.reason in ("step", "cost", "gradient", "no_descent")
     assert 0.6 < res.chi2_per_dof < 1.5
