@@ -8,15 +8,25 @@ stages want SI.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
-from planecal.calib.model.noise import NoiseModel
+from planecal.calib.design.iroc import KRule
+from planecal.calib.model.identifiability import Remap
+from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.models import Bench, Gripper, Table
 from planecal.models.geometric_errors import ErrorSigmas
-from planecal.settings import one_of, within
+from planecal.settings import within
 
 _MM, _DEG = 1e-3, float(np.deg2rad(1.0))
+
+SelectionKRule = Literal["predicted", KRule]
+"""`KRule` or "predicted": the fewest postures whose predicted accuracy meets the target."""
+SelectionMethod = Literal["iroc", "detmax", "random"]
+"""Which k postures a chain plays: IROC (refined), DETMAX, or a random baseline."""
+Replacement = Literal["largest_gain", "next_ranked"]
+"""Which candidate replaces a failed contact."""
 
 
 @dataclass(frozen=True)
@@ -85,20 +95,18 @@ class SelectionConfig:
     adds the most information to the contacts already played) or "next_ranked".
     """
 
-    weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
-    k_rule: str = field(default="predicted",
-                        metadata=one_of("predicted", "full_pool", "global", "paper"))
+    weighting: Weighting = "gls"
+    k_rule: SelectionKRule = "predicted"
     max_per_chain: int = field(default=41, metadata=within(1, 2000))
     detmax_restarts: int = field(default=10, metadata=within(0, 1000))
     efficiency: float = field(default=0.9999, metadata=within(0.5, 0.999999))
-    method: str = field(default="iroc", metadata=one_of("iroc", "detmax", "random"))
+    method: SelectionMethod = "iroc"
     refine: bool = True
     target_z_mm: float = field(default=0.0, metadata=within(0.0, 1000.0))
     """Predicted mean |z| of the calibrated model on unseen postures to reach [mm]; 0: use
     ``floor_tolerance``."""
     floor_tolerance: float = field(default=0.5, metadata=within(0.01, 100.0))
-    replacement: str = field(default="largest_gain",
-                             metadata=one_of("largest_gain", "next_ranked"))
+    replacement: Replacement = "largest_gain"
 
 
 @dataclass(frozen=True)
@@ -120,12 +128,11 @@ class IdentificationConfig:
     independent parameter and the dependent ones at 0; "prior" (default) spreads each over the
     parameters it groups in proportion to the error model's variances
     (`planecal.calib.BaseParameters.with_prior_remap`): the same base parameters, but a URDF that
-    stays
-    plausible for whole-body planning (the validation plans with it).
+    stays plausible for whole-body planning (the validation plans with it).
     """
 
-    weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
-    remap: str = field(default="prior", metadata=one_of("prior", "paper"))
+    weighting: Weighting = "gls"
+    remap: Remap = "prior"
     contact_z_sigma_mm: float = field(default=0.05, metadata=within(0.0, 50.0))
     contact_tilt_sigma_deg: float = field(default=0.005, metadata=within(0.0, 10.0))
 

@@ -27,10 +27,10 @@ from planecal.calib.design.information import (
     check_identifiable,
 )
 from planecal.calib.design.iroc import IrocSelection, iroc
+from planecal.calib.design.pool import PoolPostures
 from planecal.calib.model.noise import NoiseModel
 from planecal.errors import PlanecalError
 from planecal.models import CHAIN_NAMES
-from planecal.pool_file import PoolPostures
 
 COMBINED = "combined"
 PAPER_ROWS_K0 = 63

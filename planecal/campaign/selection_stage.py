@@ -10,10 +10,10 @@ import numpy as np
 
 from planecal.calib import ErrorSigmas, GaussianPrior, NoiseModel
 from planecal.calib.design.exchange import refine
+from planecal.calib.design.pool import PoolPostures
 from planecal.calib.design.prediction import predict_design, smallest_k_meeting, with_noise
 from planecal.config import SelectionConfig
 from planecal.errors import PlanecalError
-from planecal.pool_file import PoolPostures
 from planecal.selection import ModelSelection, SelectionOptions, select_model
 
 _MM = 1e-3
