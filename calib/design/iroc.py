@@ -33,9 +33,16 @@ from planecal.errors import PlanecalError, check_choice
 StopRule = Literal["global", "paper"]
 """IROC's stop rules on the O1 curve: its maximum, or the paper's first decrease."""
 RULES: tuple[str, ...] = get_args(StopRule)
-KRule = Literal["full_pool", "global", "paper"]
-"""How a campaign picks k from IROC's ranking: "full_pool" the fewest top-ranked postures whose
-O1 reaches the whole pool's, or one of the `StopRule`s."""
+KRule = Literal["predicted", "full_pool", "global", "paper"]
+"""How a campaign picks k: "predicted" the fewest postures whose predicted error meets the target
+(`planecal.calib.design.prediction`), "full_pool" the fewest top-ranked postures whose O1 reaches
+the whole pool's, or one of the `StopRule`s."""
+SelectionMethod = Literal["iroc", "detmax", "random"]
+"""Which k postures: IROC's ranking (refined by exchange), DETMAX's best, or a seeded random
+subset (the baselines at the same k)."""
+Replacement = Literal["largest_gain", "next_ranked"]
+"""The candidate played when a contact fails: the largest information gain over the contacts
+already played, or the next in the ranking."""
 
 
 @dataclass(frozen=True)
