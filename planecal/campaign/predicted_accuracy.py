@@ -88,8 +88,8 @@ def played_prediction(bench, seed: int, covariance: np.ndarray, records: list[di
 def predicted_vs_achieved(c) -> dict:
     """report.json ``validation.predicted`` of a finished `planecal.campaign.run.Campaign`."""
     r = c.results
-    touch = r["validation"]["touch"]
-    estimator = r["identification"]["result"].get("estimator", "levenberg_marquardt")
+    touch = r["validation"].touch
+    estimator = r["identification"].result.get("estimator", "levenberg_marquardt")
     touch_floor = touch["truth_floor"].get("mean_abs") or {}
     achieved = {}
     for comp, _ in ZRP:
@@ -100,7 +100,8 @@ def predicted_vs_achieved(c) -> dict:
         achieved[f"prediction_floor_{comp}"] = (touch["prediction"]["truth_floor"].get(
             "mean_abs") or {}).get(comp)
     out = {"estimator": estimator, "achieved": achieved,
-           "selection": selection_prediction(r["selection"], estimator, touch_floor)}
+           "selection": selection_prediction(r["selection"].to_json_dict(), estimator,
+                                             touch_floor)}
     paired = [p for p in touch["postures"]
               if all(p[label]["ok"] for label in ("nominal", "calibrated", "truth"))]
     ident = c.work.root / "identification.npz"
