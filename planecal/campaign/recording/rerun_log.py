@@ -6,6 +6,7 @@ Everything goes into one ``.rrd`` file (a file sink, nothing is spawned) that op
 
 Entity layout:
     ``robot_<label>/...``        meshes of a robot (static)
+    ``transforms/<label>/urdf``  its URDF joint transforms at zero, fixed joints included (static)
     ``transforms/<label>/...``   its joint transforms and base pose (on a posture timeline)
     ``world/...``                bench geometry (table, feet)
     anything else                series, curves and tables logged by the campaign stages
@@ -57,8 +58,12 @@ class Recording:
         path = Path(self._tmp.name) / f"{label}.urdf"
         path.write_text(display_urdf(urdf_text, meshes, rgba).replace("package://",
                                                                       f"{SHARE_DIR}/"))
-        tree = rr.urdf.UrdfTree.from_file_path(path, entity_path_prefix=f"robot_{label}",
-                                               frame_prefix=f"{label}/")
+        # Each robot's URDF transforms (fixed joints included) on an entity of its own: on the
+        # default one (/tf_static), shared by all robots, the last robot's static transforms
+        # replaced the others', and the links behind their fixed joints had no path to the world.
+        tree = rr.urdf.UrdfTree.from_file_path(
+            path, entity_path_prefix=f"robot_{label}", frame_prefix=f"{label}/",
+            static_transform_entity_path=f"transforms/{label}/urdf")
         tree.log_urdf_to_recording(self.rec)
         self._trees[label] = tree
 
