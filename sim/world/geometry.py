@@ -19,6 +19,8 @@ from planecal.sim.world.scene import Scene
 
 ROD_RADIUS_M = 0.004
 """Radius [m] of the rods that hold the fingertip spheres (half the sphere radius)."""
+ROD_TOP_BELOW_TOOL_M = 0.03
+"""The rods end this far [m] below the tool frame (the fingertips sit contact_depth_m below)."""
 
 
 def geom_hull(scene: Scene, geom: int) -> trimesh.Trimesh:
@@ -81,7 +83,8 @@ def calibration_tool_mesh(bench: Bench, contact_in_tool: np.ndarray) -> trimesh.
     parts = []
     for c in g.fingertip_centers_in_contact():
         p = contact_in_tool[:3, :3] @ c + contact_in_tool[:3, 3]
-        top = p + contact_in_tool[:3, :3] @ np.array([0, 0, g.contact_depth_m - 0.03])
+        top = p + contact_in_tool[:3, :3] @ np.array([0, 0, g.contact_depth_m
+                                                      - ROD_TOP_BELOW_TOOL_M])
         parts.append(trimesh.creation.icosphere(subdivisions=3, radius=g.fingertip_radius_m)
                      .apply_translation(p))
         parts.append(trimesh.creation.cylinder(radius=ROD_RADIUS_M, segment=np.vstack([p, top])))

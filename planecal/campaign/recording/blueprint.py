@@ -5,17 +5,41 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import numpy as np
 import rerun.blueprint as rrb
 
 _NO_LEGEND = rrb.PlotLegend(visible=False)
+ROBOT_VIEWS = {"truth": "true robot: contacts on sim_time",
+               "nominal": "nominal robot: candidate / selected",
+               "calibrated": "calibrated robot: its belief on contact"}
+"""The 3D view of each robot, by name; plus `ALL_ROBOTS_VIEW`."""
+ALL_ROBOTS_VIEW = "all robots"
+CLOSE_UP_VIEW = "contact close-up (true robot)"
+EYE_OFFSET_M = (0.3, -1.5, 0.5)
+"""Default camera of the 3D views: this far [m] from the contact it looks at (on the robot's
+right, a little in front of it, above the table): the robot, its hand and the table in view."""
+CLOSE_UP_OFFSET_M = (0.10, -0.20, 0.05)
+"""Camera of the close-up: 23 cm from the contact, low over the table: the three fingertips
+on it, side by side."""
 
 
-def _robot_view(label: str, extra: Sequence[str] = ()) -> rrb.Spatial3DView:
-    what = {"truth": "true robot: contacts on sim_time",
-            "nominal": "nominal robot: candidate / selected",
-            "calibrated": "calibrated robot: its belief on contact"}.get(label, label)
-    return rrb.Spatial3DView(name=what, origin="/", contents=[
-        "+ /world/**", f"+ /robot_{label}/**", "+ /transforms/**", *extra])
+def eye(target_m: Sequence[float] | None, offset_m: Sequence[float] = EYE_OFFSET_M,
+        ) -> rrb.EyeControls3D | None:
+    """A camera looking at ``target_m`` [m] (a contact) from ``target_m + offset_m``, z up."""
+    if target_m is None:
+        return None
+    target = np.asarray(target_m, dtype=float)
+    return rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital, position=target + offset_m,
+                             look_target=target, eye_up=(0.0, 0.0, 1.0))
+
+
+def robot_view(label: str, extra: Sequence[str] = (),
+               camera: rrb.EyeControls3D | None = None,
+               name: str | None = None) -> rrb.Spatial3DView:
+    """The 3D view of one robot on the bench (with the contact marks)."""
+    return rrb.Spatial3DView(name=name or ROBOT_VIEWS.get(label, label), origin="/", contents=[
+        "+ /world/**", f"+ /robot_{label}/**", "+ /transforms/**", *extra],
+        eye_controls=camera)
 
 
 def _plots(name: str, origin: str, legend: bool = True) -> rrb.TimeSeriesView:
@@ -23,13 +47,19 @@ def _plots(name: str, origin: str, legend: bool = True) -> rrb.TimeSeriesView:
                               plot_legend=None if legend else _NO_LEGEND)
 
 
-def campaign_blueprint(robots: Sequence[str], sides: Sequence[str]) -> rrb.Blueprint:
+def campaign_blueprint(robots: Sequence[str], sides: Sequence[str],
+                       focus_m: Sequence[float] | None = None) -> rrb.Blueprint:
     """The layout for the robots present (``nominal``, ``truth``, ``calibrated``) and the
-    selected chains ``sides``; the time panel opens on ``sim_time``."""
-    views = [_robot_view(r, ["+ /candidates/**", "+ /selected/**"] if r == "nominal" else ())
-             for r in ("truth", "nominal", "calibrated") if r in robots]
-    views.append(rrb.Spatial3DView(name="all robots", origin="/", contents=[
-        "+ /world/**", "+ /transforms/**", *(f"+ /robot_{r}/**" for r in robots)]))
+    selected chains ``sides``; the 3D views' cameras look at ``focus_m`` (a recorded contact);
+    the time panel opens, paused, on ``sim_time``."""
+    views = [robot_view(r, ["+ /candidates/**", "+ /selected/**"] if r == "nominal" else (),
+                        eye(focus_m)) for r in ("truth", "nominal", "calibrated") if r in robots]
+    views.append(rrb.Spatial3DView(name=ALL_ROBOTS_VIEW, origin="/", contents=[
+        "+ /world/**", "+ /transforms/**", *(f"+ /robot_{r}/**" for r in robots)],
+        eye_controls=eye(focus_m)))
+    if "truth" in robots and focus_m is not None:
+        views.append(robot_view("truth", camera=eye(focus_m, CLOSE_UP_OFFSET_M),
+                                name=CLOSE_UP_VIEW))
     contacts = rrb.Vertical(
         _plots("contact force [N] (contact frame)", "/contacts/force_n", legend=False),
         _plots("contact moment [N m]", "/contacts/moment_nm", legend=False),
@@ -60,7 +90,8 @@ def campaign_blueprint(robots: Sequence[str], sides: Sequence[str]) -> rrb.Bluep
     validation = rrb.Vertical(
         *(_plots(f"validation {q} (timeline validation_posture)", f"/validation/{q}")
           for q in ("z_mm", "roll_deg", "pitch_deg")),
-        _plots("prediction error z_mm at the held posture", "/validation/prediction/z_mm"),
+        _plots("prediction error z_mm at the held posture (timeline validation_posture)",
+               "/validation/prediction/z_mm"),
         rrb.Horizontal(*(rrb.BarChartView(name=f"{s}: 6-D pose RMS [mm mm mm deg deg deg]",
                                           origin=f"/validation/pose6d/{s}") for s in sides)),
         name="validation")
@@ -69,4 +100,4 @@ def campaign_blueprint(robots: Sequence[str], sides: Sequence[str]) -> rrb.Bluep
                        rrb.Tabs(contacts, selection, identification, validation,
                                 rrb.TextDocumentView(name="summary", origin="/summary")),
                        column_shares=[3, 2]),
-        rrb.TimePanel(timeline="sim_time"), collapse_panels=False)
+        rrb.TimePanel(timeline="sim_time", play_state="paused"), collapse_panels=False)

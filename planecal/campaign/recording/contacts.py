@@ -11,6 +11,7 @@ so that one plot shows a quantity for every contact.
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,30 @@ OUTCOME = ("z_mm", "tilt_deg", "peak_force_n")
 XYZ_COLORS = ((220, 50, 50), (50, 170, 50), (50, 90, 220))
 
 
+@dataclass(frozen=True)
+class LoggedContact:
+    """One logged contact: where it sits on ``sim_time`` and its true fingertip contacts.
+
+    Attributes:
+        index: its row on the ``contact`` timeline (play order among the logged ones).
+        key: ``<side>_<row>``, its files' name in contacts/.
+        side: the chain that played it.
+        record_s: the recorded instant on sim_time [s]: the middle of its recording window (its
+            last sample if it never recorded).
+        end_s: its last sample on sim_time [s].
+        touching: (3,) whether each fingertip touched the true table (its json's truth).
+        fingertip_force_n: (3,) each fingertip's true normal force [N] (0 where unknown).
+    """
+
+    index: int
+    key: str
+    side: str
+    record_s: float
+    end_s: float
+    touching: tuple[bool, bool, bool]
+    fingertip_force_n: tuple[float, float, float]
+
+
 class ContactLog:
     """Logs every played contact of ``played`` (stages/experiment.json order) found in
     ``root/contacts``; keeps the decimated encoder samples and the recorded postures.
@@ -53,12 +78,14 @@ class ContactLog:
         motion_encoders: (M, 32) their joint angles [rad] (scene joint order).
         recorded: (C, 32) each logged contact's mean encoders over its recording window (its
             last sample if it never recorded) [rad].
+        contacts: (C,) `LoggedContact`, the same rows.
     """
 
     def __init__(self, rec: Recording, root: Path, played: list[dict], period_s: float,
                  gap_s: float):
         self.rec = rec
         times, encoders, recorded, starts, labels, outcomes = [], [], [], [], [], []
+        self.contacts: list[LoggedContact] = []
         offset = 0.0
         for c in played:
             key = f"{c['side']}_{c['row']:05d}"
@@ -75,9 +102,15 @@ class ContactLog:
             encoders.append(enc[keep])
             window = np.asarray(z["phase"]) == RECORD
             recorded.append(enc[window].mean(axis=0) if window.any() else enc[-1])
+            truth = _truth(root / "contacts" / f"{key}.json")
+            self.contacts.append(LoggedContact(
+                len(self.contacts), key, c["side"],
+                offset + (t[window].mean() if window.any() else t[-1]), offset + t[-1],
+                tuple(bool(b) for b in truth.get("touching") or (False,) * 3),
+                tuple(float(f) for f in truth.get("fingertip_force_n") or (0.0,) * 3)))
             starts.append(offset + t[0])
             labels.append(f"{key}: {c['reason']}" + ("" if c["success"] else " (failed)"))
-            outcomes.append(_outcome(root / "contacts" / f"{key}.json", c["success"]))
+            outcomes.append(_outcome(truth, c["success"]))
             offset += t[-1] + gap_s
         self.motion_times = np.concatenate(times) if times else np.zeros(0)
         self.motion_encoders = np.vstack(encoders) if encoders else np.zeros((0, 32))
@@ -109,9 +142,13 @@ class ContactLog:
                 interpolation_mode="StepAfter" if name in STEPS else None), static=True)
 
 
-def _outcome(path: Path, success: bool) -> list[float]:
+def _truth(path: Path) -> dict:
+    """A played contact's truth record (its json's ``truth``; empty where it has none)."""
+    return (json.loads(path.read_text()).get("truth") or {}) if path.is_file() else {}
+
+
+def _outcome(truth: dict, success: bool) -> list[float]:
     """[success, truth z_mm, tilt_deg, peak_force_n] of a contact (NaN where unknown)."""
-    truth = (json.loads(path.read_text()).get("truth") or {}) if path.is_file() else {}
     return [float(success)] + [float("nan") if truth.get(k) is None else float(truth[k])
                                for k in OUTCOME]
 

@@ -37,11 +37,13 @@ from planecal.campaign.recording.curves import (
     log_summary,
     log_validation,
 )
+from planecal.campaign.recording.marks import ContactMarks
 from planecal.campaign.recording.rerun_log import Recording
 from planecal.campaign.standing_base import StandingBase
 from planecal.config import BenchConfig
 from planecal.errors import PlanecalError
 from planecal.models import CHAIN_NAMES, Bench, half_sitting
+from planecal.sim.world.geometry import ROD_RADIUS_M, ROD_TOP_BELOW_TOOL_M
 
 ROBOTS = {"truth": ("visual", None), "nominal": ("collision", (0.85, 0.35, 0.3, 1.0)),
           "calibrated": ("collision", (0.3, 0.75, 0.4, 1.0))}
@@ -62,6 +64,7 @@ MOTION_TOL_RAD, MOTION_TOL_M = 0.002, 0.0005
 CONTACT_GAP_S = 0.5
 """Pause [s] between two contacts on the sim_time timeline."""
 SIDE_COLORS = {"left": (40, 120, 220), "right": (220, 90, 40)}
+
 
 
 def write_recording(out_dir: str | Path, candidates_logged: int = 300) -> Path:
@@ -95,7 +98,9 @@ def write_recording(out_dir: str | Path, candidates_logged: int = 300) -> Path:
         log_identification(rec, root)
         log_validation(rec, root, report)
         log_summary(rec, report)
-        rec.rec.send_blueprint(campaign_blueprint(list(ctx.robots), list(report["selection"])))
+        rec.rec.send_blueprint(campaign_blueprint(
+            list(ctx.robots), list(report["selection"]),
+            None if ctx.marks is None else ctx.marks.focus_m()))
     except BaseException:
         rec.close()
         part.unlink(missing_ok=True)
@@ -126,6 +131,7 @@ class _Context:
         self.truth = GeometricErrors.from_json_dict(
             _read_json(root / "stages" / "truth.json", "the truth stage")["result"]["errors"])
         self.robots: dict[str, StandingBase] = {}
+        self.marks: ContactMarks | None = None
 
     def log_bench(self) -> None:
         """The table box at its TRUE pose, the nominal and identified table tops, the feet."""
@@ -133,7 +139,7 @@ class _Context:
         from planecal.sim.world.truth import true_plane_in_world
 
         t = self.bench.table
-        T_plane = true_plane_in_world(self.bench, self.truth)
+        T_plane = self.T_plane = true_plane_in_world(self.bench, self.truth)
         T_box = T_plane.copy()
         T_box[:3, 3] = T_plane[:3, :3] @ [0.0, 0.0, -t.thickness_m / 2] + T_plane[:3, 3]
         self.rec.log_box("world/table", T_box, [t.size_xy_m[0] / 2, t.size_xy_m[1] / 2,
@@ -156,8 +162,8 @@ class _Context:
         self.rec.rec.log(entity, rr.LineStrips3D([P], radii=0.002, colors=[color]), static=True)
 
     def log_robots(self) -> None:
-        """Meshes of each robot, its fingertips on its own contact frames, and its
-        half-sitting rest rows on every timeline."""
+        """Meshes of each robot, the bench gripper (fingertip spheres and their rods) on its
+        own contact frames, and its half-sitting rest rows on every timeline."""
         g = self.bench.gripper
         rest = half_sitting()
         names, q_rest = list(rest), np.array([list(rest.values())])
@@ -168,12 +174,17 @@ class _Context:
             text = path.read_text()
             self.rec.log_robot(label, text, meshes, rgba)
             self.robots[label] = StandingBase(text, self.bench.foot_in_world("left"))
+            tips = g.fingertip_centers_in_contact()
+            rods = [np.vstack([c, c + [0.0, 0.0, g.contact_depth_m - ROD_TOP_BELOW_TOOL_M]])
+                    for c in tips]
             for side in CHAIN_NAMES:
+                frame = rr.CoordinateFrame(f"{label}/{side}_contact")
                 self.rec.rec.log(f"robot_{label}/fingertips/{side}",
-                                 rr.Points3D(g.fingertip_centers_in_contact(),
-                                             radii=g.fingertip_radius_m,
-                                             colors=[SIDE_COLORS[side]]),
-                                 rr.CoordinateFrame(f"{label}/{side}_contact"), static=True)
+                                 rr.Points3D(tips, radii=g.fingertip_radius_m,
+                                             colors=[SIDE_COLORS[side]]), frame, static=True)
+                self.rec.rec.log(f"robot_{label}/fingertip_rods/{side}",
+                                 rr.LineStrips3D(rods, radii=ROD_RADIUS_M,
+                                                 colors=[(170, 170, 180)]), frame, static=True)
             base = self.robots[label].base_poses(names, q_rest)
             self.rec.log_postures(label, names, q_rest, base, rest_indexes())
 
@@ -213,8 +224,9 @@ class _Context:
 
     def log_contacts(self) -> None:
         """Each played contact's series, the true robot moved by its encoders on sim_time,
-        and every robot at each contact's recorded posture on the contact timeline (where
-        each model believes the hand is, from the same encoders)."""
+        every robot at each contact's recorded posture on the contact timeline (where each
+        model believes the hand is, from the same encoders), and the marks of the true
+        contacts (`ContactMarks`)."""
         played = _read_json(self.root / "stages" / "experiment.json",
                             "the experiment stage")["result"]["contacts"]
         log = ContactLog(self.rec, self.root, played, MOTION_PERIOD_S, CONTACT_GAP_S)
@@ -226,3 +238,7 @@ class _Context:
             if len(log.recorded):
                 self.rec.log_postures(label, names, log.recorded,
                                       base.base_poses(names, log.recorded), "contact")
+        if "truth" in self.robots and log.contacts:
+            self.marks = ContactMarks(log.contacts, log.recorded, names, self.robots["truth"],
+                                      self.bench.gripper, self.T_plane)
+            self.marks.log(self.rec)

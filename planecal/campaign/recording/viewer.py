@@ -141,9 +141,10 @@ class HeadlessViewer:
                 return v
         raise PlanecalError(f"no view named {name!r}; the views: {[v.name for v in views]}")
 
-    def show(self, name: str, settle_s: float = 1.0) -> None:
+    def show(self, name: str, settle_s: float = 1.0, widen: float | None = None) -> None:
         """Bring the view or container named ``name`` to the front: every tab on the way to it
-        becomes the active one."""
+        becomes the active one; with ``widen``, every row or column on the way gets that many
+        shares of its container (the others one each)."""
         bp = self._client.get_blueprint()
         doc = bp.blueprint
         named = [k for k, v in doc.items() if _display_name(v) == name]
@@ -156,9 +157,36 @@ class HeadlessViewer:
             box = doc[parent].get("ContainerBlueprint", {})
             if box.get("container_kind") == "Tabs":
                 box["active_tab"] = child
+            shares = {"Horizontal": "col_shares", "Vertical": "row_shares"}.get(
+                box.get("container_kind"))
+            if widen and shares:
+                box[shares] = [widen if c == child else 1.0 for c in box["contents"]]
             child = parent
         self._client.set_blueprint(doc, store_id=bp.store_id)
         self.wait_frames(settle_s)
+
+    def layout(self, name: str) -> tuple:
+        """The blueprint under the view or container ``name``: ``("view", view_id, name)`` or
+        ``(kind, [children...], grid_columns)`` with kind Vertical, Horizontal, Grid or Tabs."""
+        doc = self._client.get_blueprint().blueprint
+        named = [k for k, v in doc.items() if _display_name(v) == name]
+        if not named:
+            raise PlanecalError(f"no view or container named {name!r} in the blueprint")
+
+        def node(key: str) -> tuple:
+            if key.startswith("/view/"):
+                return ("view", key.rsplit("/", 1)[-1], _display_name(doc[key]))
+            box = doc[key]["ContainerBlueprint"]
+            return (box["container_kind"], [node(c) for c in box.get("contents", [])],
+                    box.get("grid_columns"))
+
+        return node(named[0])
+
+    def timelines(self) -> list[str]:
+        """The timelines of the active recording."""
+        st = self._client.get_state()
+        return [t.name for r in st.recordings if r.store_id == st.active_recording
+                for t in r.timelines]
 
     def wait_frames(self, seconds: float = 1.0) -> None:
         """Let the viewer draw a few frames (its reports are those of the last frame)."""
