@@ -1,5 +1,6 @@
 """Benchmark of the campaign recording: time to write recording.rrd from a finished campaign
-folder, its size, and what takes the space (uncompressed Arrow bytes per top-level entity).
+folder, its size, the bytes each logging stage adds to the file, and what takes the space
+(uncompressed Arrow bytes per top-level entity).
 
     python scripts/bench_recording.py runs/quick                 # 3 writes, 300 candidates
     python scripts/bench_recording.py runs/quick --repeat 1 --candidates 40
@@ -59,6 +60,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{n_contacts} contacts, {args.candidates} candidates logged: write "
               f"median {statistics.median(seconds):.2f} s (min {min(seconds):.2f}, max "
               f"{max(seconds):.2f}) over {len(seconds)}; size {path.stat().st_size / 1e6:.1f} MB")
+        stages: dict[str, int] = {}
+        write_recording(work, args.candidates, stage_bytes=stages)
+        print("bytes per stage (on disk, stream flushed after each):")
+        for stage, n in stages.items():
+            print(f"  {stage:16s} {n / 1e6:8.3f} MB")
+        print(f"  {'total':16s} {sum(stages.values()) / 1e6:8.3f} MB")
         for entity, n in entity_bytes(path).most_common(8):
             print(f"  {entity:28s} {n / 1e6:7.2f} MB uncompressed")
     return 0

@@ -85,6 +85,21 @@ def write_talos_log(path: Path, side: str, Q: np.ndarray, leading_header_pad: bo
     return path
 
 
+def recorded_column(path: Path, entity: str, column: str,
+                    index: str) -> tuple[np.ndarray, np.ndarray]:
+    """(index values, column values) of a recording's ``entity`` chunks that hold ``column``,
+    sorted by the timeline ``index``."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    batches = [c.to_record_batch() for c in
+               RrdReader(path).store().stream().filter(content=entity).to_chunks()]
+    batches = [b for b in batches if column in b.schema.names and index in b.schema.names]
+    tbl = pa.Table.from_batches(batches).sort_by(index)
+    idx = tbl.column(index).to_numpy()
+    return idx, np.array([np.asarray(v) for v in tbl.column(column).to_pylist()])
+
+
 TRUTH_SEED = 0
 """Seed of the injected errors the simulation tests use (the default of ``planecal``)."""
 

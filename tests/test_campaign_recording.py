@@ -10,7 +10,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
@@ -18,21 +17,12 @@ from planecal.campaign.recording.stage import write_recording
 from planecal.campaign.standing_base import StandingBase
 from planecal.errors import PlanecalError
 from planecal.models import Bench
+from tests.conftest import recorded_column
 
 
 def _summary(path: Path) -> tuple[list[str], set[str]]:
     lines = RrdReader(path).store().summary().splitlines()
     return lines, {ln.split()[0] for ln in lines}
-
-
-def _column(path: Path, entity: str, column: str, index: str) -> tuple[np.ndarray, np.ndarray]:
-    """(index values, column values) of ``entity``'s chunks that hold ``column``, sorted."""
-    batches = [c.to_record_batch() for c in
-               RrdReader(path).store().stream().filter(content=entity).to_chunks()]
-    batches = [b for b in batches if column in b.schema.names and index in b.schema.names]
-    tbl = pa.Table.from_batches(batches).sort_by(index)
-    idx = tbl.column(index).to_numpy()
-    return idx, np.array([np.asarray(v) for v in tbl.column(column).to_pylist()])
 
 
 def test_campaign_recording_holds_every_stage_and_the_three_robots_meshes(quick_campaign):
@@ -70,14 +60,14 @@ def test_campaign_recording_holds_every_stage_and_the_three_robots_meshes(quick_
 def test_recorded_lm_cost_and_contact_distance_equal_the_campaign_files(quick_campaign):
     path = quick_campaign / "recording.rrd"
     ident = np.load(quick_campaign / "identification.npz", allow_pickle=False)
-    it, cost = _column(path, "/identification/lm/cost", "Scalars:scalars", "lm_iteration")
+    it, cost = recorded_column(path, "/identification/lm/cost", "Scalars:scalars", "lm_iteration")
     assert np.array_equal(it, np.arange(len(ident["cost_history"])))
     assert np.array_equal(cost[:, 0], ident["cost_history"])
     first = json.loads((quick_campaign / "stages" / "experiment.json").read_text())[
         "result"]["contacts"][0]
     key = f"{first['side']}_{first['row']:05d}"
     series = np.load(quick_campaign / "contacts" / f"{key}.npz", allow_pickle=False)
-    t_ns, d = _column(path, f"/contacts/normal_distance_m/{key}", "Scalars:scalars",
+    t_ns, d = recorded_column(path, f"/contacts/normal_distance_m/{key}", "Scalars:scalars",
                       "contact_time")
     at = np.searchsorted(np.round(series["t_s"] * 1e9).astype(np.int64), t_ns.astype(np.int64))
     assert len(t_ns) > 10 and at.max() < len(series["t_s"])

@@ -22,6 +22,10 @@ from planecal.models import Gripper
 
 ENTITY = "world/contact"
 """The marks' entities: ``<ENTITY>/fingertips``, ``normal_force``, ``frame``, ``table_plane``."""
+GAP_ENTITY = "contacts/fingertip_gap_mm"
+"""Per marked contact (``contact`` timeline): each drawn fingertip sphere's distance to the true
+table minus its radius [mm]; about 0 where it touches (the true robot drawn where the
+simulation had it)."""
 ARROW_M_PER_N = 0.005
 """Length of a normal-force arrow per newton [m/N] (5 N, a typical fingertip force: 25 mm)."""
 FRAME_AXIS_M = 0.04
@@ -85,8 +89,11 @@ class ContactMarks:
         sim_rows = [(c, shown) for c in touched for shown in (True, False)]
         self._send(rec, [rr.TimeColumn("sim_time", duration=[
             c.record_s if shown else c.end_s for c, shown in sim_rows])], sim_rows)
-        self._send(rec, [rr.TimeColumn("contact", sequence=[c.index for c in touched])],
-                   [(c, True) for c in touched])
+        on_contact = [rr.TimeColumn("contact", sequence=[c.index for c in touched])]
+        self._send(rec, on_contact, [(c, True) for c in touched])
+        rec.log_series(GAP_ENTITY, 1e3 * self.gaps_m[[c.index for c in touched]], on_contact)
+        rec.rec.log(GAP_ENTITY, rr.SeriesPoints(names=[f"fingertip {i + 1}" for i in range(3)]),
+                    static=True)
 
     def _send(self, rec: Recording, index, rows: list[tuple[LoggedContact, bool]]) -> None:
         """One batch per row of ``index``: the contact's marks where ``shown``, else none."""

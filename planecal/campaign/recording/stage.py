@@ -67,13 +67,17 @@ SIDE_COLORS = {"left": (40, 120, 220), "right": (220, 90, 40)}
 
 
 
-def write_recording(out_dir: str | Path, candidates_logged: int = 300) -> Path:
+def write_recording(out_dir: str | Path, candidates_logged: int = 300,
+                    stage_bytes: dict[str, int] | None = None) -> Path:
     """Write ``out_dir/recording.rrd`` (atomically) from the finished campaign in ``out_dir``.
 
     Args:
         out_dir: a campaign folder with its report.json.
         candidates_logged: at most this many pool candidates on the candidate timeline
             (evenly spread over the pool).
+        stage_bytes: if given, filled with the bytes each logging step added to the file
+            (bench, robots, candidates, selected, contacts, selection, identification,
+            validation, summary, blueprint), the stream flushed after each.
 
     Returns:
         The path of the recording.
@@ -88,19 +92,22 @@ def write_recording(out_dir: str | Path, candidates_logged: int = 300) -> Path:
     rec = Recording(part, f"{report['scenario']['name']}-seed{report['seed']}")
     try:
         ctx = _Context(root, report, bench, rec)
-        ctx.log_bench()
-        ctx.log_robots()
         pool = load_pool(root / "pool" / "pool.npz")
-        ctx.log_candidates(pool, candidates_logged)
-        ctx.log_selected(pool)
-        ctx.log_contacts()
-        log_selection_curves(rec, root, report)
-        log_identification(rec, root)
-        log_validation(rec, root, report)
-        log_summary(rec, report)
-        rec.rec.send_blueprint(campaign_blueprint(
-            list(ctx.robots), list(report["selection"]),
-            None if ctx.marks is None else ctx.marks.focus_m()))
+        steps = (("bench", ctx.log_bench), ("robots", ctx.log_robots),
+                 ("candidates", lambda: ctx.log_candidates(pool, candidates_logged)),
+                 ("selected", lambda: ctx.log_selected(pool)), ("contacts", ctx.log_contacts),
+                 ("selection", lambda: log_selection_curves(rec, root, report)),
+                 ("identification", lambda: log_identification(rec, root)),
+                 ("validation", lambda: log_validation(rec, root, report)),
+                 ("summary", lambda: log_summary(rec, report)),
+                 ("blueprint", lambda: rec.rec.send_blueprint(campaign_blueprint(
+                     list(ctx.robots), list(report["selection"]),
+                     None if ctx.marks is None else ctx.marks.focus_m()))))
+        for name, step in steps:
+            step()
+            if stage_bytes is not None:
+                rec.rec.flush()
+                stage_bytes[name] = part.stat().st_size - sum(stage_bytes.values())
     except BaseException:
         rec.close()
         part.unlink(missing_ok=True)

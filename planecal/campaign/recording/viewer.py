@@ -10,9 +10,13 @@ and `HeadlessViewer` raises `ViewerUnavailable`.
 from __future__ import annotations
 
 import io
+import os
 import shutil
+import signal
 import socket
+import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +27,8 @@ from planecal.errors import PlanecalError
 
 START_TIMEOUT_S = 20.0
 """How long the viewer may take to answer after it was started [s]."""
+WINDOW_SIZE = "1600x900"
+"""The viewer's default size [px]."""
 LOAD_TIMEOUT_S = 180.0
 """How long a recording may take to load [s] (a 28 MB one: a few seconds here)."""
 
@@ -49,14 +55,6 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-def _running(pid: int | None, psutil) -> bool:
-    """Whether the viewer's launcher (the ``rerun`` shim, parent of the viewer) still runs."""
-    try:
-        return pid is not None and psutil.Process(pid).status() != psutil.STATUS_ZOMBIE
-    except psutil.NoSuchProcess:
-        return False
-
-
 def _rerun_executable() -> str:
     """The ``rerun`` that rerun-sdk installs beside this Python (a venv's bin/), else PATH's."""
     beside = Path(sys.executable).parent / "rerun"
@@ -68,33 +66,52 @@ def _rerun_executable() -> str:
 
 
 class HeadlessViewer:
-    """A headless Rerun viewer process (1920x1080) on a free local port; a context manager.
+    """A headless Rerun viewer process on a free local port; a context manager.
+
+    Args:
+        window_size: the viewer's size in pixels, "WIDTHxHEIGHT" (software rendering costs
+            about in proportion to it).
 
     Raises:
         ViewerUnavailable: when the viewer does not answer (it exits at once without a
-            graphics adapter).
+            graphics adapter; its last output lines say why).
     """
 
-    def __init__(self):
-        import psutil
+    def __init__(self, window_size: str = WINDOW_SIZE):
         import rerun.experimental as rx
 
-        self._client = rx.ViewerClient.spawn(headless=True, port=_free_port(),
-                                             hide_welcome_screen=True,
-                                             executable_path=_rerun_executable())
+        port = _free_port()
+        self._log = tempfile.TemporaryFile(mode="w+b")
+        self._proc = subprocess.Popen(
+            [_rerun_executable(), "--headless", "--hide-welcome-screen", "--port", str(port),
+             "--window-size", window_size, "--memory-limit", "50%"],
+            stdout=self._log, stderr=subprocess.STDOUT, start_new_session=True,
+            env=os.environ | {"RERUN_APP_ONLY": "true"})
         deadline = time.monotonic() + START_TIMEOUT_S
         while True:
             try:
+                self._client = rx.ViewerClient.connect(f"rerun+http://127.0.0.1:{port}/proxy")
                 self.version = self._client.get_state().viewer_version
+                # The server answers before the renderer is up: a first frame proves it is.
+                self._client.take_screenshot(max_size=32)
                 return
-            except ConnectionError as err:
-                if time.monotonic() > deadline or not _running(self._client._pid, psutil):
+            except (ConnectionError, RuntimeError) as err:
+                if time.monotonic() > deadline or self._proc.poll() is not None:
+                    why = self._output_tail()
                     self.close()
                     raise ViewerUnavailable(
                         "the Rerun viewer did not start (no graphics adapter? without a GPU, "
                         "install a software Vulkan one: apt-get install -y mesa-vulkan-drivers)"
-                    ) from err
+                        f"; it said: {why}") from err
                 time.sleep(0.25)
+
+    def _output_tail(self) -> str:
+        """The viewer's last output lines that say what went wrong."""
+        self._log.seek(0)
+        lines = self._log.read().decode(errors="replace").splitlines()
+        said = [ln.strip() for ln in lines if "panicked" in ln or "rror" in ln
+                or ln.startswith("thread")]
+        return " | ".join(said[-3:]) or "nothing"
 
     def __enter__(self) -> HeadlessViewer:
         return self
@@ -103,10 +120,20 @@ class HeadlessViewer:
         self.close()
 
     def close(self) -> None:
-        """Quit the viewer process (and the launcher above it)."""
-        client, self._client = self._client, None
-        if client is not None and client._pid is not None:
-            client.quit()
+        """Stop the viewer process (and the launcher above it: one process group)."""
+        proc, self._proc = self._proc, None
+        if proc is not None and proc.poll() is None:
+            for sig, wait_s in ((signal.SIGTERM, 5.0), (signal.SIGKILL, 5.0)):
+                try:
+                    os.killpg(proc.pid, sig)
+                except ProcessLookupError:
+                    break
+                try:
+                    proc.wait(wait_s)
+                    break
+                except subprocess.TimeoutExpired:
+                    continue
+        self._log.close()
 
     # ---- recordings and blueprints --------------------------------------------------------
 
@@ -141,29 +168,37 @@ class HeadlessViewer:
                 return v
         raise PlanecalError(f"no view named {name!r}; the views: {[v.name for v in views]}")
 
-    def show(self, name: str, settle_s: float = 1.0, widen: float | None = None) -> None:
-        """Bring the view or container named ``name`` to the front: every tab on the way to it
+    def show(self, *names: str, settle_s: float = 0.2, widen: float | None = None) -> None:
+        """Bring the views or containers ``names`` to the front: every tab on the way to each
         becomes the active one; with ``widen``, every row or column on the way gets that many
         shares of its container (the others one each)."""
         bp = self._client.get_blueprint()
         doc = bp.blueprint
-        named = [k for k, v in doc.items() if _display_name(v) == name]
-        if not named:
-            raise PlanecalError(f"no view or container named {name!r} in the blueprint")
         parents = {c: k for k, v in doc.items() for c in _contents(v)}
-        child = named[0]
-        while child in parents:
-            parent = parents[child]
-            box = doc[parent].get("ContainerBlueprint", {})
-            if box.get("container_kind") == "Tabs":
-                box["active_tab"] = child
-            shares = {"Horizontal": "col_shares", "Vertical": "row_shares"}.get(
-                box.get("container_kind"))
-            if widen and shares:
-                box[shares] = [widen if c == child else 1.0 for c in box["contents"]]
-            child = parent
+        for name in names:
+            named = [k for k, v in doc.items() if _display_name(v) == name]
+            if not named:
+                raise PlanecalError(f"no view or container named {name!r} in the blueprint")
+            child = named[0]
+            while child in parents:
+                parent = parents[child]
+                box = doc[parent].get("ContainerBlueprint", {})
+                if box.get("container_kind") == "Tabs":
+                    box["active_tab"] = child
+                shares = {"Horizontal": "col_shares", "Vertical": "row_shares"}.get(
+                    box.get("container_kind"))
+                if widen and shares:
+                    box[shares] = [widen if c == child else 1.0 for c in box["contents"]]
+                child = parent
         self._client.set_blueprint(doc, store_id=bp.store_id)
         self.wait_frames(settle_s)
+
+    def tab_pages(self) -> list[list[str]]:
+        """The names of the pages of each tab container (one page of each is drawn at a
+        time)."""
+        doc = self._client.get_blueprint().blueprint
+        return [[_display_name(doc[c]) for c in _contents(v)] for v in doc.values()
+                if v.get("ContainerBlueprint", {}).get("container_kind") == "Tabs"]
 
     def layout(self, name: str) -> tuple:
         """The blueprint under the view or container ``name``: ``("view", view_id, name)`` or
@@ -188,8 +223,8 @@ class HeadlessViewer:
         return [t.name for r in st.recordings if r.store_id == st.active_recording
                 for t in r.timelines]
 
-    def wait_frames(self, seconds: float = 1.0) -> None:
-        """Let the viewer draw a few frames (its reports are those of the last frame)."""
+    def wait_frames(self, seconds: float = 0.2) -> None:
+        """Wait, then have the viewer paint a frame (its reports are those of the last one)."""
         time.sleep(seconds)
         self._client.take_screenshot(max_size=64)
 
@@ -202,7 +237,7 @@ class HeadlessViewer:
             self._client.set_time(timeline, duration=float(seconds), play_state="paused")
         else:
             self._client.set_time(timeline, sequence=int(sequence), play_state="paused")
-        self.wait_frames(0.5)
+        self.wait_frames()
 
     def screenshot(self, view_id: str | None = None, max_size: int | None = None) -> bytes:
         """A PNG of one view (``view_id``) or of the whole viewer, its longest side at most
