@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("run_dir", type=Path, help="a finished campaign folder with recording.rrd")
     ap.add_argument("--out", type=Path, default=Path("docs/img"), help="folder of the PNGs")
     ap.add_argument("--max-kb", type=int, default=280, help="largest PNG [kB] (default 280)")
+    ap.add_argument("--window-size", default="1920x1080", help="viewer size [px] (1920x1080)")
     args = ap.parse_args(argv)
     rrd = args.run_dir / "recording.rrd"
     if not rrd.is_file():
@@ -126,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     try:
-        with HeadlessViewer() as viewer:
+        with HeadlessViewer(args.window_size) as viewer:
             viewer.open(rrd)
             timelines = viewer.timelines()
             images = {}
@@ -140,11 +141,18 @@ def main(argv: list[str] | None = None) -> int:
             for tab in TABS:
                 viewer.show(tab, widen=3.0)
                 images[tab] = shoot_layout(viewer, viewer.layout(tab), timelines)
+            reports = viewer.reports_of_every_page([
+                ("sim_time", {"seconds": mark.sim_time_s}),
+                ("contact", {"sequence": mark.contact})])
     except (ViewerUnavailable, PlanecalError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(f"contact {mark.contact} (sim_time {mark.sim_time_s:.2f} s), "
           f"{time.perf_counter() - t0:.0f} s in the viewer")
+    print("views (every tab page drawn on sim_time and on contact at that contact) and what "
+          "they report:")
+    for (kind, name), said in sorted(reports.items()):
+        print(f"  [{kind}] {name}: " + ("; ".join(sorted(said)) if said else "no report"))
     for name, image in images.items():
         path = args.out / f"{name}.png"
         size = save_small(image.convert("RGB"), path, args.max_kb)

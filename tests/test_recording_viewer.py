@@ -59,18 +59,12 @@ def test_recording_marks_contacts_where_the_true_fingertips_touch(quick_campaign
 def test_every_view_draws_without_error_and_every_link_reaches_the_world(quick_campaign,
                                                                        viewer):
     mark = read_marks(quick_campaign / "recording.rrd")[0]
-    tabs = viewer.tab_pages()
-    pages = [p for tab in tabs for p in tab]
+    pages = [p for tab in viewer.tab_pages() for p in tab]
     assert set(VIEWS_3D) <= set(pages), pages
-    errors = {}
-    for timeline, at in (("sim_time", {"seconds": mark.sim_time_s}),
-                         ("contact", {"sequence": mark.contact})):
-        viewer.set_time(timeline, **at)
-        for i in range(max(len(t) for t in tabs)):  # page i of every tab container at once
-            viewer.show(*(t[min(i, len(t) - 1)] for t in tabs))
-            for v in viewer.views():
-                if v.errors:
-                    errors.setdefault(v.name, set()).update(v.errors)
+    said = viewer.reports_of_every_page([("sim_time", {"seconds": mark.sim_time_s}),
+                                         ("contact", {"sequence": mark.contact})])
+    assert len(said) >= 25, f"only {len(said)} views in the blueprint"
+    errors = {name: r for (_, name), r in said.items() if any(x.startswith("error") for x in r)}
     assert not errors, f"views report errors: {errors}"
     graph = viewer.transform_graph()
     for label in ROBOT_VIEWS:

@@ -217,6 +217,22 @@ class HeadlessViewer:
 
         return node(named[0])
 
+    def reports_of_every_page(self, times: list[tuple[str, dict]]
+                              ) -> dict[tuple[str, str], set[str]]:
+        """(view class, name) -> the errors and warnings it reported ("error: ...",
+        "warning: ..."), with every page of every tab container drawn at each of ``times``:
+        (timeline, `set_time` keywords)."""
+        tabs = self.tab_pages()
+        said: dict[tuple[str, str], set[str]] = {}
+        for timeline, at in times:
+            self.set_time(timeline, **at)
+            for i in range(max(len(t) for t in tabs)):  # page i of every tab container at once
+                self.show(*(t[min(i, len(t) - 1)] for t in tabs))
+                for v in self.views():
+                    said.setdefault((v.view_class, v.name), set()).update(
+                        [f"error: {e}" for e in v.errors] + [f"warning: {w}" for w in v.warnings])
+        return said
+
     def timelines(self) -> list[str]:
         """The timelines of the active recording."""
         st = self._client.get_state()
