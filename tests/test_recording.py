@@ -45,3 +45,20 @@ def test_deadband_holds_every_sample_within_tolerance_with_few_rows():
         assert keep[0] == 0 and keep[-1] == len(X) - 1 and np.all(np.diff(keep) > 0)
         assert np.abs(held - X).max() <= 2e-3
         assert len(keep) < len(X) / 2
+
+
+def test_each_robot_keeps_its_own_fixed_joint_transforms(tmp_path):
+    # All robots' static URDF transforms on one entity (rerun's default /tf_static): the last
+    # robot's replaced the others', whose links behind fixed joints had no path to the world.
+    path = tmp_path / "r.rrd"
+    rec = Recording(path, "test")
+    for label in ("truth", "nominal"):
+        rec.log_robot(label, calib.perturbed_urdf(), "collision")
+    rec.close()
+    for label in ("truth", "nominal"):
+        batches = [c.to_record_batch() for c in RrdReader(path).store().stream().filter(
+            content=f"/transforms/{label}/urdf").to_chunks()]
+        children = {f for b in batches for row in b.column("Transform3D:child_frame").to_pylist()
+                    for f in row}
+        assert {f"{label}/wrist_left_ft_link", f"{label}/gripper_right_fingertip_1_link",
+                f"{label}/imu_link"} <= children, sorted(children)[:5]
