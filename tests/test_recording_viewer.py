@@ -30,7 +30,10 @@ VIEWS_3D = (*ROBOT_VIEWS.values(), ALL_ROBOTS_VIEW, CLOSE_UP_VIEW)
 
 
 @pytest.fixture(scope="module")
-def viewer(quick_campaign):
+def opened(request):
+    """(viewer, campaign folder): the viewer with the quick campaign's recording open. The
+    viewer starts before the campaign runs, so that a machine without an adapter learns it at
+    once (hence the campaign fixture requested from here, not by the tests)."""
     try:
         v = HeadlessViewer()
     except ViewerUnavailable as err:
@@ -38,8 +41,9 @@ def viewer(quick_campaign):
             pytest.fail(f"CI is set, and {err}")
         pytest.skip(str(err))
     with v:
-        v.open(quick_campaign / "recording.rrd")
-        yield v
+        folder = request.getfixturevalue("quick_campaign")
+        v.open(folder / "recording.rrd")
+        yield v, folder
 
 
 def test_recording_marks_contacts_where_the_true_fingertips_touch(quick_campaign):
@@ -56,8 +60,8 @@ def test_recording_marks_contacts_where_the_true_fingertips_touch(quick_campaign
     assert np.abs(touched).max() < 0.5, f"fingertips {np.abs(touched).max():.2f} mm off the table"
 
 
-def test_every_view_draws_without_error_and_every_link_reaches_the_world(quick_campaign,
-                                                                       viewer):
+def test_every_view_draws_without_error_and_every_link_reaches_the_world(opened):
+    viewer, quick_campaign = opened
     mark = read_marks(quick_campaign / "recording.rrd")[0]
     pages = [p for tab in viewer.tab_pages() for p in tab]
     assert set(VIEWS_3D) <= set(pages), pages
@@ -76,7 +80,8 @@ def test_every_view_draws_without_error_and_every_link_reaches_the_world(quick_c
         assert not cut, f"{label}: {len(cut)} links with no path to the world, e.g. {cut[:5]}"
 
 
-def test_each_3d_view_shows_the_robot_at_a_recorded_contact(quick_campaign, viewer):
+def test_each_3d_view_shows_the_robot_at_a_recorded_contact(opened):
+    viewer, quick_campaign = opened
     mark = read_marks(quick_campaign / "recording.rrd")[0]
     for timeline, at, names in (
             ("contact", {"sequence": mark.contact}, set(VIEWS_3D) - {ROBOT_VIEWS["truth"]}),
