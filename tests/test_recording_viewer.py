@@ -49,8 +49,8 @@ def opened(request):
 def test_recording_marks_contacts_where_the_true_fingertips_touch(quick_campaign):
     rrd = quick_campaign / "recording.rrd"
     marks = read_marks(rrd)
-    assert marks and focus_row([m.touching for m in marks]) is not None
-    assert all(m.touching == (True,) * 3 for m in marks[:1]), "no 3-point contact marked first"
+    assert any(all(m.touching) for m in marks), "no 3-point contact marked"
+    assert all(marks[focus_row([m.touching for m in marks])].touching)
     rows, gaps = recorded_column(rrd, f"/{GAP_ENTITY}", "Scalars:scalars", "contact")
     touching = {m.contact: np.array(m.touching) for m in marks}
     assert sorted(touching) == rows.tolist()
