@@ -94,6 +94,8 @@ class ContactMarks:
         rec.log_series(GAP_ENTITY, 1e3 * self.gaps_m[[c.index for c in touched]], on_contact)
         rec.rec.log(GAP_ENTITY, rr.SeriesPoints(names=[f"fingertip {i + 1}" for i in range(3)]),
                     static=True)
+        rec.rec.log(f"{ENTITY}/fingertips", rr.Points3D.from_fields(show_labels=True),
+                    static=True)
 
     def _send(self, rec: Recording, index, rows: list[tuple[LoggedContact, bool]]) -> None:
         """One batch per row of ``index``: the contact's marks where ``shown``, else none."""
@@ -132,8 +134,6 @@ class ContactMarks:
                                  strips=patches, colors=np.tile([[90, 200, 230]],
                                                                 (len(patches), 1)).astype(np.uint8),
                                  radii=np.full(len(patches), 0.001)).partition(n_patch))
-        rec.rec.log(f"{ENTITY}/fingertips", rr.Points3D.from_fields(show_labels=True),
-                    static=True)
 
 
 def _patch(T_plane: np.ndarray, center: np.ndarray, half_m: float) -> np.ndarray:
