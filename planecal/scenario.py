@@ -8,6 +8,7 @@ the table's dataclass; the valid ranges are declared on the dataclasses' fields
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,3 +107,33 @@ def _table(path: Path, name: str, table: dict):
         return cls(**values)
     except PlanecalError as e:
         raise PlanecalError(f"{path}: [{name}]: {e}") from None
+
+
+def scenario_keys() -> dict[str, tuple]:
+    """Every settable scenario key as ``"table.key"`` -> (type hint, field metadata)."""
+    return {f"{t}.{k}": spec for t, cls in _TABLES.items()
+            for k, spec in table_fields(cls).items()}
+
+
+def with_overrides(sc: Scenario, overrides: dict, where: str = "override") -> Scenario:
+    """``sc`` with dotted-key values replaced (``{"experiment.encoder_sigma_deg": 0.02}``),
+    each checked as if it were written in the scenario file; errors name ``where``."""
+    keys = scenario_keys()
+    changed: dict[str, dict] = {}
+    for dotted, value in overrides.items():
+        table, _, key = str(dotted).partition(".")
+        if table not in _TABLES:
+            raise PlanecalError(f"{where}: unknown scenario key {dotted!r}; a key is "
+                                f"'table.key' with a table among {', '.join(_TABLES)}")
+        if dotted not in keys:
+            raise PlanecalError(f"{where}: unknown scenario key {dotted!r}; valid in "
+                                f"[{table}]: {', '.join(table_fields(_TABLES[table]))}")
+        changed.setdefault(table, {})[key] = check_value(f"{where}: {dotted}", value,
+                                                         *keys[dotted])
+    tables = {}
+    for table, values in changed.items():
+        try:
+            tables[table] = dataclasses.replace(getattr(sc, table), **values)
+        except PlanecalError as e:
+            raise PlanecalError(f"{where}: [{table}]: {e}") from None
+    return dataclasses.replace(sc, **tables)

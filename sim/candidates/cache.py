@@ -18,8 +18,9 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from planecal import calib, models
+from planecal import models
 from planecal.atomic import atomic_file
+from planecal.calib.design import pool as pool_file
 from planecal.calib.design.pool import Pool, load_pool, save_pool
 from planecal.models import SRDF_PATH, URDF_PATH, Bench
 from planecal.paths import cache_root
@@ -29,8 +30,9 @@ from planecal.sim.candidates.generate import generate_pool
 POOL_FILE = "pool.npz"
 STATS_FILE = "pool_stats.json"
 CHECKPOINT_FILE = "attempts.partial.npz"
-_SOURCES = [Path(__file__).parent, Path(calib.__file__).parent / "pool.py",
-            Path(calib.__file__).parent / "lie.py", Path(models.__file__).parent]
+_SOURCES = [Path(__file__).parent, Path(pool_file.__file__), Path(models.__file__).parent]
+"""The code a pool depends on: the generator, the pool file format, the robot models (with the
+rigid transforms of `planecal.models.lie`)."""
 
 
 def _source_digest() -> str:
