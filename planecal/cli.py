@@ -20,6 +20,7 @@ SUBCOMMANDS = (
     "identify",
     "roundtrip",
     "select",
+    "study",
 )
 """Modules of `planecal.commands`, each with ``add_parser(subparsers)`` and ``run(args) -> int``."""
 

@@ -1,0 +1,236 @@
+"""The study driver: every run as a Ray task, locally or on a cluster; results as they finish.
+
+Without an address a fresh local Ray instance is started (``address="local"``: never one that
+another ``ray start`` left running); with ``address`` (or ``RAY_ADDRESS``) the driver joins that
+cluster, with the token that ``RAY_AUTH_TOKEN_PATH`` names when the cluster uses token
+authentication (Ray 2.61's default). Each finished run is written to ``DIR/runs/<run_id>/``
+(built in a temporary folder, then renamed into place) and as a row into results.csv and
+results.json (rewritten atomically after every run), so an interrupted study loses no finished
+run and ``resume=True`` runs only the missing ones.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import socket
+import sys
+import time
+from pathlib import Path
+
+from planecal.atomic import atomic_file, atomic_write_text
+from planecal.errors import PlanecalError
+from planecal.study.rows import failed_row, row_from_report, write_results
+from planecal.study.spec import RunSpec, Study
+
+CPUS_PER_RUN = 1
+"""CPUs each run's task reserves: a campaign is one process with one BLAS thread (the driver
+builds the candidate pool, the one stage that uses every core, before dispatching), and so is a
+round trip."""
+MAX_RETRIES = 2
+"""Retries of a run whose worker died (killed, out of memory, node lost); an exception in the
+run is not retried: it becomes an error row."""
+RAY_MISSING = ("planecal study needs Ray: pip install -e '.[cluster]' in the planecal checkout "
+               "(or pip install 'ray>=2.61,<3')")
+RUN_FILE = "run.json"
+
+
+def import_ray():
+    """The ray module, or a PlanecalError saying how to install it."""
+    try:
+        import ray
+    except ImportError:
+        raise PlanecalError(RAY_MISSING) from None
+    return ray
+
+
+def run_study(study: Study, out: str | Path, address: str | None = None, resume: bool = False,
+              max_parallel: int | None = None, collect: bool = False, progress: bool = True,
+              num_cpus: int | None = None, ray_temp_dir: str | None = None) -> list[dict]:
+    """Run (or resume) ``study`` into ``out``; returns the rows, in the study's run order.
+
+    Args:
+        address: a Ray cluster to join ("HOST:PORT"); None: ``RAY_ADDRESS`` if set, else a fresh
+            local instance.
+        max_parallel: at most this many runs in flight (default: as many as Ray's CPUs allow).
+        collect: also bring back each run's heavy files (recording, URDFs, arrays).
+        num_cpus, ray_temp_dir: of the local instance (default: all cores; Ray's temp folder).
+    """
+    ray = import_ray()
+    out = Path(out)
+    runs = study.runs()
+    _claim(out, study, resume)
+    done = _finished_rows(out, runs) if resume else {}
+    todo = [r for r in runs if r.run_id not in done]
+    rows = dict(done)
+    grid_keys = list(study.grid)
+    write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    if todo:
+        pool = _pool_for(study, out) if study.kind == "campaign" else None
+        _init_ray(ray, address, num_cpus, ray_temp_dir)
+        try:
+            _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel,
+                      collect, progress, address)
+        finally:
+            ray.shutdown()
+    from planecal.study.report import write_study_report
+
+    final = [rows[r.run_id] for r in runs]
+    write_study_report(out, study, final)
+    return final
+
+
+def study_key(out: Path, study: Study) -> str:
+    """Names this study's folders on the workers (one per driver host and output folder)."""
+    from planecal.campaign.workdir import fingerprint
+
+    return f"{study.name}-{fingerprint(socket.gethostname(), str(out.resolve()))}"
+
+
+def _claim(out: Path, study: Study, resume: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise PlanecalError(f"--out {out} exists and is not a directory")
+    marker = out / "study.json"
+    if marker.is_file() and not resume:
+        raise PlanecalError(f"--out {out} already holds a study; pass --resume to continue it "
+                            "or choose another folder")
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(marker, json.dumps({
+        "name": study.name, "description": study.description, "kind": study.kind,
+        "study_file": str(study.path), "seeds": list(study.seeds),
+        "grid": {k: list(v) for k, v in study.grid.items()},
+        "runs": len(study.runs())}, indent=1) + "\n")
+
+
+def _finished_rows(out: Path, runs: list[RunSpec]) -> dict[str, dict]:
+    """Rows of the runs already finished (status ok) with the same inputs."""
+    rows = {}
+    for r in runs:
+        p = out / "runs" / r.run_id / RUN_FILE
+        if p.is_file():
+            rec = json.loads(p.read_text())
+            if rec.get("fingerprint") == r.fingerprint() and rec["row"]["status"] == "ok":
+                rows[r.run_id] = rec["row"]
+    return rows
+
+
+def _pool_for(study: Study, out: Path) -> dict | None:
+    """Build (or take from the cache) the candidate pool once, here, with every core, and ship
+    it to the workers through Ray's object store (no shared filesystem needed).
+
+    Only a study whose runs all share one ``[candidates]`` table and bench gets one; otherwise
+    each run builds its own on its node.
+    """
+    from planecal.sim.candidates.cache import POOL_FILE, STATS_FILE, build_pool, pool_key
+
+    scenarios = [r.scenario for r in study.runs()]
+    first = scenarios[0]
+    if any((s.candidates, s.bench) != (first.candidates, first.bench) for s in scenarios):
+        return None
+    bench = first.bench.bench()
+    where = out / "pool"
+    print(f"candidate pool: {first.candidates.per_chain} per chain (cached under the source "
+          "key once built)", file=sys.stderr)
+    build_pool(first.candidates, where, bench, progress=True)
+    return {"key": pool_key(first.candidates, bench),
+            "files": {n: (where / n).read_bytes() for n in (POOL_FILE, STATS_FILE)}}
+
+
+def _init_ray(ray, address, num_cpus, temp_dir) -> None:
+    env = {"env_vars": {"OPENBLAS_NUM_THREADS": "1"}}
+    kwargs = dict(runtime_env=env, logging_level="WARNING", log_to_driver=False)
+    try:
+        if address:
+            ray.init(address=address, **kwargs)
+        else:
+            ray.init(address="local", num_cpus=num_cpus or os.cpu_count(),
+                     include_dashboard=False, object_store_memory=200 * 1024**2,
+                     _temp_dir=temp_dir, **kwargs)
+    except ConnectionError as e:
+        raise PlanecalError(f"cannot reach the Ray cluster at {address}: {_one_line(e)}") from None
+    except Exception as e:  # AuthenticationError and friends have no common public base
+        if "auth" in type(e).__name__.lower() or "token" in str(e).lower():
+            raise PlanecalError(f"the Ray cluster at {address} refused this driver "
+                                f"({_one_line(e)}); point RAY_AUTH_TOKEN_PATH at the head's "
+                                "token file") from None
+        raise
+
+
+def _one_line(e: BaseException) -> str:
+    text = " ".join(str(e).split())
+    return text[:300] + ("..." if len(text) > 300 else "")
+
+
+def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, collect,
+              progress, address) -> None:
+    from tqdm import tqdm
+
+    from planecal.study.worker import execute_run
+
+    task = ray.remote(execute_run).options(num_cpus=CPUS_PER_RUN, max_retries=MAX_RETRIES,
+                                           retry_exceptions=False)
+    pool_ref = ray.put(pool) if pool is not None else None
+    key = study_key(out, study)
+    limit = max_parallel or len(todo)
+    pending, waiting = {}, list(todo)
+    failures = sum(r["status"] != "ok" for r in rows.values())
+    where = address or "local Ray"
+    bar = tqdm(total=len(runs), initial=len(rows), desc=f"study {study.name} ({where})",
+               unit="run", file=sys.stderr, disable=not progress or None, dynamic_ncols=True)
+    bar.set_postfix_str(f"failed {failures}")
+    try:
+        while waiting or pending:
+            while waiting and len(pending) < limit:
+                spec = waiting.pop(0)
+                job = {"run_id": spec.run_id, "kind": study.kind, "seed": spec.seed,
+                       "scenario": spec.scenario, "roundtrip": spec.roundtrip,
+                       "study_key": key, "collect": collect}
+                pending[task.remote(job, pool_ref)] = (spec, time.time())
+            ready, _ = ray.wait(list(pending), num_returns=1)
+            ref = ready[0]
+            spec, started = pending.pop(ref)
+            try:
+                result = ray.get(ref)
+            except ray.exceptions.RayError as e:  # the worker died more often than retried
+                result = {"status": "lost", "error": f"{type(e).__name__}: {_one_line(e)}",
+                          "worker": None, "seconds": time.time() - started}
+            row = _store(out, spec, result, grid_keys)
+            rows[spec.run_id] = row
+            failures += row["status"] != "ok"
+            write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
+            bar.set_postfix_str(f"failed {failures}")
+            bar.update(1)
+    finally:
+        bar.close()
+
+
+def _store(out: Path, spec: RunSpec, result: dict, grid_keys) -> dict:
+    """Write one run's folder atomically (built beside, then renamed) and return its row."""
+    if result["status"] == "ok":
+        row = row_from_report(spec.run_id, result["report"], grid_keys)
+    else:
+        row = failed_row(spec.run_id, spec.seed, result["status"], result["error"],
+                         spec.overrides)
+    final = out / "runs" / spec.run_id
+    tmp = out / "runs" / f".{spec.run_id}.partial"
+    shutil.rmtree(tmp, ignore_errors=True)
+    for rel, data in result.get("files", {}).items():
+        with atomic_file(tmp / rel) as f:
+            f.write(data)
+    record = {"run_id": spec.run_id, "seed": spec.seed, "overrides": spec.overrides,
+              "fingerprint": spec.fingerprint(), "row": row, "worker": result.get("worker"),
+              "task_seconds": result.get("seconds"), "finished_at": time.time(),
+              "traceback": result.get("traceback")}
+    with atomic_file(tmp / RUN_FILE, "w") as f:
+        json.dump(record, f, indent=1)
+    if final.exists():
+        old = out / "runs" / f".{spec.run_id}.old"
+        shutil.rmtree(old, ignore_errors=True)
+        final.rename(old)
+        tmp.rename(final)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        tmp.rename(final)
+    return row

@@ -1,0 +1,100 @@
+"""What one Ray task does on its worker: run a campaign or a round trip, send its report back.
+
+No shared filesystem is assumed: the task works in a folder on its own node, returns report.json
+and the light files (report.md, figures, stage records, contact summaries) to the driver, and
+leaves the heavy ones (recording.rrd, the URDFs, the .npz arrays) there unless asked to collect
+them. A run that raises returns its error instead of raising, so the study goes on; only a lost
+worker makes the task fail, and Ray retries it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import time
+import traceback
+from pathlib import Path
+
+from planecal.atomic import atomic_file
+from planecal.paths import cache_root
+
+HEAVY_SUFFIXES = (".rrd", ".urdf", ".npz")
+"""Files that stay on the worker unless ``--collect``: the recording, the three URDFs, the
+arrays (pool copy, contact time series, identification)."""
+MAX_FILE_BYTES = 200 * 1024 * 1024
+
+
+def worker_root() -> Path:
+    """Where runs work on a node: ``$PLANECAL_CACHE/study_runs`` (or ``~/.cache/planecal``)."""
+    return cache_root() / "study_runs"
+
+
+def execute_run(job: dict, pool: dict | None = None) -> dict:
+    """Run ``job`` (built by `planecal.study.engine`) and return its outcome.
+
+    Args:
+        job: run_id, kind, seed, scenario or roundtrip config, study_key, collect.
+        pool: the driver's candidate pool ({"key", "files": {name: bytes}}) for a campaign:
+            installed into this node's pool cache when this node computes the same cache key
+            (same code and libraries), so the campaign's pool stage is a cache hit.
+    """
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    work = worker_root() / job["study_key"] / job["run_id"]
+    t0 = time.perf_counter()
+    where = {"node": socket.gethostname(), "dir": str(work), "pid": os.getpid()}
+    try:
+        if job["kind"] == "roundtrip":
+            from planecal.campaign.workdir import WorkDir
+            from planecal.study.roundtrip_run import run_roundtrip
+
+            report = run_roundtrip(job["roundtrip"], job["seed"])
+            WorkDir(work).write_json("report.json", report)
+        else:
+            from planecal.campaign import run_campaign
+
+            if pool is not None:
+                _install_pool(job["scenario"], pool)
+            report = run_campaign(job["scenario"], work, seed=job["seed"], resume=True)
+            report = _read_json(work / "report.json")  # as written (JSON types), as a reader
+    except Exception as e:  # the run failed; the study goes on and records why
+        return {"status": "error", "error": f"{type(e).__name__}: {e}",
+                "traceback": traceback.format_exc(limit=8), "worker": where,
+                "seconds": time.perf_counter() - t0}
+    files = _files(work, job["collect"])
+    if job["collect"]:
+        shutil.rmtree(work, ignore_errors=True)  # all of it is in the driver's folder now
+        where["dir"] = None
+    return {"status": "ok", "report": report, "files": files, "worker": where,
+            "seconds": time.perf_counter() - t0}
+
+
+def _files(work: Path, collect: bool) -> dict[str, bytes]:
+    out = {}
+    for p in sorted(work.rglob("*")):
+        if not p.is_file() or p.suffix == ".tmp":
+            continue
+        if p.suffix in HEAVY_SUFFIXES and not collect:
+            continue
+        if p.stat().st_size <= MAX_FILE_BYTES:
+            out[str(p.relative_to(work))] = p.read_bytes()
+    return out
+
+
+def _install_pool(scenario, pool: dict) -> None:
+    from planecal.sim.candidates.cache import POOL_FILE, STATS_FILE, pool_key
+
+    if pool_key(scenario.candidates, scenario.bench.bench()) != pool["key"]:
+        return  # other code or libraries here: this node builds its own pool
+    entry = cache_root() / "candidates" / pool["key"]
+    if (entry / POOL_FILE).is_file() and (entry / STATS_FILE).is_file():
+        return
+    for name in (STATS_FILE, POOL_FILE):  # the pool file last: it marks the entry complete
+        with atomic_file(entry / name) as f:
+            f.write(pool["files"][name])
+
+
+def _read_json(path: Path):
+    import json
+
+    return json.loads(path.read_text())
