@@ -1,0 +1,285 @@
+"""Studies on real Ray: a fresh local instance, and a head this module starts on 127.0.0.1 with
+token authentication on (Ray 2.61's default), ended by its process group's pid.
+
+Campaign tests (the MuJoCo campaign itself through Ray) use a scenario shrunk to the least that
+still identifies both chains (60 candidates, k at its floor, one validation posture per chain,
+no recording): about a minute of one core per campaign. Engine tests (error rows, resume) use
+the synthetic round trip kind, a few seconds a run.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from planecal.study import row_from_report
+
+pytest.importorskip("ray", reason="the 'cluster' extra (Ray) is part of 'dev'")
+
+TINY = """\
+# the least campaign that identifies both chains (the test's, not a shipped scenario)
+name = "tiny"
+[candidates]
+per_chain = 60
+target_grid = [2, 3]
+seed = 0
+[selection]
+max_per_chain = 20
+detmax_restarts = 0
+[validation]
+postures_per_chain = 1
+pose6d_postures = 10
+[recording]
+enabled = false
+"""
+SIGMA = 0.02
+STUDY = f"""\
+name = "two"
+scenario = "tiny.toml"
+seeds = [0, 1]
+[grid]
+"experiment.encoder_sigma_deg" = [{SIGMA}]
+"""
+TIMING = ("total_s",)
+"""Row columns that are wall-clock times: equal runs differ there and only there."""
+
+
+def _short_tmp() -> Path:
+    """A short folder under /tmp: Ray's Unix sockets live in its temp dir (108-byte limit)."""
+    return Path(tempfile.mkdtemp(prefix="pcray", dir="/tmp"))
+
+
+def _env(tmp: Path, **extra) -> dict:
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}  # never an outer cluster
+    env.update(RAY_TMPDIR=str(tmp), OPENBLAS_NUM_THREADS="1", **extra)
+    return env
+
+
+def _planecal(*args, env, timeout=600) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "planecal.cli", *map(str, args)], env=env,
+                          capture_output=True, text=True, timeout=timeout)
+
+
+def _rows(out: Path) -> dict[str, dict]:
+    return {r["run_id"]: r for r in json.loads((out / "results.json").read_text())}
+
+
+def _untimed(rows: dict[str, dict]) -> dict[str, dict]:
+    return {k: {c: v for c, v in r.items() if c not in TIMING} for k, r in rows.items()}
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def ray_tmp():
+    tmp = _short_tmp()
+    yield tmp
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def campaign_study(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("campaign_study")
+    (d / "tiny.toml").write_text(TINY)
+    (d / "study.toml").write_text(STUDY)
+    return d / "study.toml"
+
+
+@pytest.fixture(scope="module")
+def local_study(campaign_study, ray_tmp) -> Path:
+    """The two-campaign study on a fresh local Ray instance (2 CPUs), files collected."""
+    out = campaign_study.parent / "local"
+    p = _planecal("study", campaign_study, "--out", out, "--collect", env=_env(ray_tmp))
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out
+
+
+def test_local_study_rows_equal_standalone_campaigns(local_study, campaign_study, ray_tmp):
+    """Campaign test: each row is what `planecal campaign` gives alone for that seed and that
+    override (both standalone campaigns run at once, as the study's two tasks did)."""
+    d = campaign_study.parent
+    scenario = d / "standalone.toml"
+    scenario.write_text(TINY + f"[experiment]\nencoder_sigma_deg = {SIGMA}\n")
+    procs = {seed: subprocess.Popen(
+        [sys.executable, "-m", "planecal.cli", "campaign", str(scenario), "--seed", str(seed),
+         "--out", str(d / f"alone{seed}"), "--quiet"], env=_env(ray_tmp),
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for seed in (0, 1)}
+    for p in procs.values():
+        assert p.wait(timeout=600) == 0, p.stderr.read()[-3000:]
+    rows = _rows(local_study)
+    assert list(rows) == [f"encoder_sigma_deg={SIGMA}__seed=0",
+                          f"encoder_sigma_deg={SIGMA}__seed=1"]
+    alone = {}
+    for seed, run_id in zip((0, 1), rows):
+        rep = json.loads((d / f"alone{seed}" / "report.json").read_text())
+        alone[run_id] = row_from_report(run_id, rep, ["experiment.encoder_sigma_deg"])
+    assert _untimed(rows) == _untimed(alone)
+    for run_id, r in rows.items():
+        assert r["status"] == "ok" and r["experiment.encoder_sigma_deg"] == SIGMA
+        assert r["contacts_succeeded"] >= r["k_left"] + r["k_right"] and r["dof"] == 114
+        run = local_study / "runs" / run_id
+        assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
+    assert rows[list(rows)[0]] != rows[list(rows)[1]]  # two seeds, two answers
+    md = (local_study / "report.md").read_text()
+    assert "runs: 2; finished 2, raised 0, lost 0" in md
+
+
+@pytest.fixture(scope="module")
+def ray_head(ray_tmp):
+    """``ray start --head --block`` on 127.0.0.1 with 2 CPUs, in its own process group and
+    temp dir, with a token of its own (RAY_AUTH_TOKEN_PATH): (address, the client's env, the
+    worker node's cache). The node has a planecal cache of its own, as a machine that shares
+    no filesystem with the driver."""
+    tmp = _short_tmp()
+    token = tmp / "token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    port = _free_port()
+    env = _env(ray_tmp, RAY_AUTH_TOKEN_PATH=str(token))
+    node_cache = tmp / "node_cache"
+    ports = {f"--{name}": _free_port() for name in (
+        "ray-client-server-port", "dashboard-agent-listen-port", "dashboard-agent-grpc-port",
+        "runtime-env-agent-port", "metrics-export-port", "node-manager-port",
+        "object-manager-port")}
+    cmd = [str(Path(sys.executable).parent / "ray"), "start", "--head", "--port", str(port),
+           "--node-ip-address", "127.0.0.1", "--num-cpus", "2", "--block",
+           "--temp-dir", str(tmp / "ray"), "--include-dashboard", "false",
+           "--object-store-memory", str(100 * 1024**2), "--disable-usage-stats",
+           *(str(x) for kv in ports.items() for x in kv)]
+    log = (tmp / "head.log").open("w")
+    head = subprocess.Popen(cmd, env={**env, "PLANECAL_CACHE": str(node_cache)}, stdout=log,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        deadline = time.time() + 90
+        while True:  # the GCS port answers once the head is up
+            assert head.poll() is None, (tmp / "head.log").read_text()[-3000:]
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                assert time.time() < deadline, "the Ray head did not come up in 90 s"
+                time.sleep(0.5)
+        yield f"127.0.0.1:{port}", env, node_cache
+    finally:
+        os.killpg(head.pid, signal.SIGTERM)  # the head's own group: gcs, raylet, workers
+        try:
+            head.wait(timeout=45)
+        except subprocess.TimeoutExpired:
+            os.killpg(head.pid, signal.SIGKILL)
+            head.wait()
+        log.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def test_cluster_study_with_token_auth_gives_the_same_rows(ray_head, local_study,
+                                                           campaign_study, tmp_path, ray_tmp):
+    """Campaign test: the same study against the head (joined with --address and the head's
+    token) gives the local rows. Nothing goes through a shared folder: the node's empty pool
+    cache gets the driver's pool through Ray, and without --collect the heavy files stay on
+    the node."""
+    address, env, node_cache = ray_head
+    out = tmp_path / "cluster"
+    p = _planecal("study", campaign_study, "--out", out, "--address", address, env=env)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert _untimed(_rows(out)) == _untimed(_rows(local_study))
+    for run_id in _rows(out):
+        rec = json.loads((out / "runs" / run_id / "run.json").read_text())
+        assert (out / "runs" / run_id / "report.json").is_file()
+        assert not (out / "runs" / run_id / "calibrated.urdf").exists()
+        worker_dir = Path(rec["worker"]["dir"])
+        assert worker_dir.is_relative_to(node_cache)
+        assert (worker_dir / "calibrated.urdf").is_file()
+        rep = json.loads((out / "runs" / run_id / "report.json").read_text())
+        assert rep["pool"]["cache"] == "hit"  # the shipped pool, installed in the node's cache
+    assert len(list((node_cache / "candidates").glob("*/pool.npz"))) == 1
+    (tmp_path / "wrong_token").write_text(secrets.token_hex(32))
+    no_token = _env(ray_tmp, RAY_AUTH_TOKEN_PATH=str(tmp_path / "wrong_token"))
+    p = _planecal("study", campaign_study, "--out", tmp_path / "refused", "--address", address,
+                  env=no_token, timeout=120)
+    assert p.returncode == 2 and "RAY_AUTH_TOKEN_PATH" in p.stderr, p.stderr[-2000:]
+    assert "Traceback" not in p.stderr
+
+
+ROUNDTRIP = """\
+name = "rt"
+kind = "roundtrip"
+seeds = {seeds}
+[roundtrip]
+train = 30
+validation = 3
+[grid]
+"roundtrip.train" = {train}
+"""
+
+
+def test_a_failing_run_gives_an_error_row_and_the_other_finishes(tmp_path, ray_tmp):
+    """Engine test (round trips): 1 training contact per chain cannot identify 114 base
+    parameters; that run's row says why, the other run finishes, the command exits 1."""
+    study = tmp_path / "rt.toml"
+    study.write_text(ROUNDTRIP.format(seeds="[3]", train="[1, 30]"))
+    out = tmp_path / "out"
+    p = _planecal("study", study, "--out", out, env=_env(ray_tmp, PLANECAL_CACHE=str(tmp_path)))
+    assert p.returncode == 1, p.stderr[-3000:]
+    rows = _rows(out)
+    bad, good = rows["train=1__seed=3"], rows["train=30__seed=3"]
+    assert bad["status"] == "error" and "need at least 38 postures" in bad["error"]
+    assert bad["roundtrip.train"] == 1 and bad["nees"] is None
+    assert good["status"] == "ok" and good["error"] == "" and good["dof"] == 114
+    assert good["validation_calibrated_z_mm"] < good["validation_nominal_z_mm"]
+    csv = (out / "results.csv").read_text().splitlines()
+    assert len(csv) == 3 and csv[0].endswith("roundtrip.train,error")
+    assert "train=1__seed=3 | error | PlanecalError" in (out / "report.md").read_text()
+
+
+def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, ray_tmp):
+    """Engine test (round trips): interrupt (SIGINT) once the first run is written, resume:
+    the finished run is kept as it was, the others run, the rows are complete."""
+    study = tmp_path / "rt.toml"
+    study.write_text(ROUNDTRIP.format(seeds="[0, 1, 2]", train="[30]"))
+    out = tmp_path / "out"
+    env = _env(ray_tmp, PLANECAL_CACHE=str(tmp_path))  # worker folders: the test's own
+    cmd = [sys.executable, "-m", "planecal.cli", "study", str(study), "--out", str(out),
+           "--max-parallel", "1", "--quiet"]
+    first = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 300
+    while not (out / "results.json").is_file() or not _rows(out):
+        assert first.poll() is None and time.time() < deadline, first.communicate()[1][-3000:]
+        time.sleep(0.05)
+    os.kill(first.pid, signal.SIGINT)
+    _, err = first.communicate(timeout=120)
+    with contextlib.suppress(ProcessLookupError):  # anything of its local Ray still there
+        os.killpg(first.pid, signal.SIGKILL)
+    assert first.returncode == 130, err[-3000:]
+    done = _rows(out)
+    assert 1 <= len(done) < 3
+    before = {k: (out / "runs" / k / "run.json").read_text() for k in done}
+    p = _planecal("study", study, "--out", out, env=env)
+    assert p.returncode == 2 and "--resume" in p.stderr  # a second plain run does not clobber
+    p = _planecal("study", study, "--out", out, "--resume", env=env)
+    assert p.returncode == 0, p.stderr[-3000:]
+    rows = _rows(out)
+    assert list(rows) == [f"train=30__seed={s}" for s in range(3)]
+    assert all(r["status"] == "ok" for r in rows.values())
+    for k, text in before.items():  # not rerun: the same record, byte for byte
+        assert (out / "runs" / k / "run.json").read_text() == text
+        assert rows[k] == done[k]
+    for k in set(rows) - set(done):
+        rec = json.loads((out / "runs" / k / "run.json").read_text())
+        assert rec["finished_at"] > max(json.loads(t)["finished_at"] for t in before.values())
