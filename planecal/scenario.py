@@ -66,15 +66,20 @@ class Scenario:
     recording: RecordingConfig = field(default_factory=RecordingConfig)
 
 
+def read_toml(path: Path, what: str = "scenario") -> dict:
+    """The TOML file's tables, or a PlanecalError: no such ``what`` file, or not valid TOML."""
+    if not path.is_file():
+        raise PlanecalError(f"{what} file {path} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
+        raise PlanecalError(f"{path}: not valid TOML: {e}") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read a scenario TOML file (see the module docstring for the rules)."""
     path = Path(path)
-    if not path.is_file():
-        raise PlanecalError(f"scenario file {path} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise PlanecalError(f"{path}: not valid TOML: {e}") from None
+    data = read_toml(path)
     values: dict = {}
     for key, value in data.items():
         if key in _TABLES:

@@ -11,19 +11,13 @@ import dataclasses
 import itertools
 import json
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from planecal.errors import PlanecalError
-from planecal.scenario import Scenario, load_scenario, with_overrides
+from planecal.scenario import Scenario, load_scenario, read_toml, with_overrides
 from planecal.settings import check_value, table_fields
 from planecal.study.roundtrip_run import RoundtripConfig
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 KINDS = ("campaign", "roundtrip")
 """campaign: each run is a whole MuJoCo campaign; roundtrip: the synthetic identification round
@@ -93,12 +87,7 @@ class Study:
 def load_study(path: str | Path) -> Study:
     """Read and check a study file (see the module docstring)."""
     path = Path(path)
-    if not path.is_file():
-        raise PlanecalError(f"study file {path} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as e:
-        raise PlanecalError(f"{path}: not valid TOML: {e}") from None
+    data = read_toml(path, "study")
     for key in data:
         if key not in _TOP_LEVEL:
             raise PlanecalError(f"{path}: unknown key or table {key!r}; valid: "
