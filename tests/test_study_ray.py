@@ -154,7 +154,7 @@ def ray_head(ray_tmp):
     env = _env(ray_tmp, RAY_AUTH_TOKEN_PATH=str(token))
     node_cache = tmp / "node_cache"
     ports = {f"--{name}": _free_port() for name in (
-        "ray-client-server-port", "dashboard-agent-listen-port", "dashboard-agent-grpc-port",
+        "dashboard-agent-listen-port", "dashboard-agent-grpc-port",
         "runtime-env-agent-port", "metrics-export-port", "node-manager-port",
         "object-manager-port")}
     cmd = [str(Path(sys.executable).parent / "ray"), "start", "--head", "--port", str(port),
@@ -177,7 +177,8 @@ def ray_head(ray_tmp):
                 time.sleep(0.5)
         yield f"127.0.0.1:{port}", env, node_cache
     finally:
-        os.killpg(head.pid, signal.SIGTERM)  # the head's own group: gcs, raylet, workers
+        with contextlib.suppress(ProcessLookupError):  # the head's own group: gcs, raylet,
+            os.killpg(head.pid, signal.SIGTERM)        # workers
         try:
             head.wait(timeout=45)
         except subprocess.TimeoutExpired:

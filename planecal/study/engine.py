@@ -141,6 +141,7 @@ def _pool_for(study: Study, out: Path) -> dict | None:
 def _init_ray(ray, address, num_cpus, temp_dir) -> None:
     env = {"env_vars": {"OPENBLAS_NUM_THREADS": "1"}}
     kwargs = dict(runtime_env=env, logging_level="WARNING", log_to_driver=False)
+    os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # our one line, not Ray's C++ log
     try:
         if address:
             ray.init(address=address, **kwargs)
@@ -148,13 +149,14 @@ def _init_ray(ray, address, num_cpus, temp_dir) -> None:
             ray.init(address="local", num_cpus=num_cpus or os.cpu_count(),
                      include_dashboard=False, object_store_memory=200 * 1024**2,
                      _temp_dir=temp_dir, **kwargs)
-    except ConnectionError as e:
-        raise PlanecalError(f"cannot reach the Ray cluster at {address}: {_one_line(e)}") from None
-    except Exception as e:  # AuthenticationError and friends have no common public base
-        if "auth" in type(e).__name__.lower() or "token" in str(e).lower():
-            raise PlanecalError(f"the Ray cluster at {address} refused this driver "
-                                f"({_one_line(e)}); point RAY_AUTH_TOKEN_PATH at the head's "
-                                "token file") from None
+    except Exception as e:  # AuthenticationError, ConnectionError: no common public base
+        text = _one_line(e)
+        if "auth" in type(e).__name__.lower() or "token" in text.lower():
+            raise PlanecalError(f"the Ray cluster at {address} refused this driver's "
+                                "authentication token: point RAY_AUTH_TOKEN_PATH at the "
+                                f"head's token file (Ray said: {text})") from None
+        if isinstance(e, ConnectionError):
+            raise PlanecalError(f"cannot reach the Ray cluster at {address}: {text}") from None
         raise
 
 
@@ -193,8 +195,9 @@ def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, 
             spec, started = pending.pop(ref)
             try:
                 result = ray.get(ref)
-            except ray.exceptions.RayError as e:  # the worker died more often than retried
-                result = {"status": "lost", "error": f"{type(e).__name__}: {_one_line(e)}",
+            except ray.exceptions.RayError as e:
+                result = {"status": _status_of(ray, e),
+                          "error": f"{type(e).__name__}: {_one_line(e)}",
                           "worker": None, "seconds": time.time() - started}
             row = _store(out, spec, result, grid_keys)
             rows[spec.run_id] = row
@@ -204,6 +207,14 @@ def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, 
             bar.update(1)
     finally:
         bar.close()
+
+
+def _status_of(ray, e: Exception) -> str:
+    """lost: the run's worker or node died more often than retried; error: anything else that
+    kept the task from returning (the run's own exceptions come back as results)."""
+    x = ray.exceptions
+    lost = (x.WorkerCrashedError, x.NodeDiedError, x.ObjectLostError, x.OutOfMemoryError)
+    return "lost" if isinstance(e, lost) else "error"
 
 
 def _store(out: Path, spec: RunSpec, result: dict, grid_keys) -> dict:
