@@ -141,7 +141,6 @@ def _pool_for(study: Study, out: Path) -> dict | None:
 def _init_ray(ray, address, num_cpus, temp_dir) -> None:
     env = {"env_vars": {"OPENBLAS_NUM_THREADS": "1"}}
     kwargs = dict(runtime_env=env, logging_level="WARNING", log_to_driver=False)
-    os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # our one line, not Ray's C++ log
     try:
         if address:
             ray.init(address=address, **kwargs)
