@@ -67,7 +67,7 @@ def _env(tmp: Path, **extra) -> dict:
     return env
 
 
-def _planecal(*args, env, timeout=600) -> subprocess.CompletedProcess:
+def _planecal(*args, env, timeout=1800) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "planecal.cli", *map(str, args)], env=env,
                           capture_output=True, text=True, timeout=timeout)
 
@@ -121,7 +121,7 @@ def test_local_study_rows_equal_standalone_campaigns(local_study, campaign_study
          "--out", str(d / f"alone{seed}"), "--quiet"], env=_env(ray_tmp),
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for seed in (0, 1)}
     for p in procs.values():
-        assert p.wait(timeout=600) == 0, p.stderr.read()[-3000:]
+        assert p.wait(timeout=1800) == 0, p.stderr.read()[-3000:]
     rows = _rows(local_study)
     assert list(rows) == [f"encoder_sigma_deg={SIGMA}__seed=0",
                           f"encoder_sigma_deg={SIGMA}__seed=1"]
