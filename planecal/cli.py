@@ -22,6 +22,7 @@ SUBCOMMANDS = (
     "identify",
     "roundtrip",
     "select",
+    "study",
 )
 """Modules of `planecal.commands`, each with ``add_parser(subparsers)`` and ``run(args) -> int``."""
 
