@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from planecal.calib.model.noise import Weighting
 from planecal.models import CHAIN_NAMES
-from planecal.settings import one_of, within
+from planecal.settings import within
 
 
 @dataclass(frozen=True)
@@ -24,7 +25,7 @@ class RoundtripConfig:
     train: int = field(default=41, metadata=within(1, 100000))
     validation: int = field(default=9, metadata=within(1, 100000))
     noise_deg: float = field(default=0.05, metadata=within(0.0, 5.0))
-    weighting: str = field(default="gls", metadata=one_of("gls", "unweighted"))
+    weighting: Weighting = "gls"
     chains: tuple[str, ...] = CHAIN_NAMES
 
 

@@ -13,13 +13,16 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Literal, get_args
 
 from planecal.errors import PlanecalError
 from planecal.scenario import Scenario, load_scenario, read_toml, with_overrides
 from planecal.settings import check_value, table_fields
 from planecal.study.roundtrip_run import RoundtripConfig
 
-KINDS = ("campaign", "roundtrip")
+StudyKind = Literal["campaign", "roundtrip"]
+"""A study runs whole campaigns, or synthetic round trips (no MuJoCo, thousands of draws)."""
+KINDS: tuple[str, ...] = get_args(StudyKind)
 """campaign: each run is a whole MuJoCo campaign; roundtrip: the synthetic identification round
 trip (no physics, a few seconds a run), for statistics that need thousands of draws."""
 _TOP_LEVEL = ("name", "description", "kind", "scenario", "seeds", "grid", "roundtrip")
@@ -52,7 +55,7 @@ class Study:
 
     path: Path
     name: str
-    kind: str
+    kind: StudyKind
     seeds: tuple[int, ...]
     description: str = ""
     scenario: Scenario | None = None
