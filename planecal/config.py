@@ -8,11 +8,10 @@ stages want SI.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
 
 import numpy as np
 
-from planecal.calib.design.iroc import KRule
+from planecal.calib.design.iroc import KRule, Replacement, SelectionMethod
 from planecal.calib.model.identifiability import Remap
 from planecal.calib.model.noise import NoiseModel, Weighting
 from planecal.models import Bench, Gripper, Table
@@ -20,13 +19,6 @@ from planecal.models.geometric_errors import ErrorSigmas
 from planecal.settings import within
 
 _MM, _DEG = 1e-3, float(np.deg2rad(1.0))
-
-SelectionKRule = Literal["predicted", KRule]
-"""`KRule` or "predicted": the fewest postures whose predicted accuracy meets the target."""
-SelectionMethod = Literal["iroc", "detmax", "random"]
-"""Which k postures a chain plays: IROC (refined), DETMAX, or a random baseline."""
-Replacement = Literal["largest_gain", "next_ranked"]
-"""Which candidate replaces a failed contact."""
 
 
 @dataclass(frozen=True)
@@ -96,7 +88,7 @@ class SelectionConfig:
     """
 
     weighting: Weighting = "gls"
-    k_rule: SelectionKRule = "predicted"
+    k_rule: KRule = "predicted"
     max_per_chain: int = field(default=41, metadata=within(1, 2000))
     detmax_restarts: int = field(default=10, metadata=within(0, 1000))
     efficiency: float = field(default=0.9999, metadata=within(0.5, 0.999999))

@@ -192,9 +192,10 @@ def per_chain(args, pool, res: dict) -> int:
     from planecal.calib.design.exchange import refine
     from planecal.campaign.selection_stage import select_chain
     from planecal.config import ExperimentConfig, IdentificationConfig, SelectionConfig
-    from planecal.sim import ContactOptions
+    from planecal.sim.options import ContactOptions
 
-    noise = IdentificationConfig().noise(ExperimentConfig(), ContactOptions().samples_averaged)
+    noise = IdentificationConfig().noise(ExperimentConfig(),
+                                        ContactOptions().samples_averaged)
     floor = NoiseModel(noise.encoder_sigma_rad)
     config = SelectionConfig(max_per_chain=80, detmax_restarts=args.restarts)
     res["per_chain"] = {}

@@ -179,7 +179,7 @@ class Campaign:
         from planecal.calib.design.pool import load_pool
 
         pool = load_pool(self.work.path("pool", "pool.npz"))
-        planned = {s: c.ranked_rows[:c.k] for s, c in selection.chains.items()}
+        planned = {s: c.pool_rows for s, c in selection.chains.items()}
         wanted = {s: c.k for s, c in selection.chains.items()}
         robot = self._robot(self.truth())
         tick = self.progress("contacts", sum(wanted.values()))

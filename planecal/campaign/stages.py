@@ -69,21 +69,25 @@ class IdentifiabilityResult:
 
 @dataclass(frozen=True)
 class ChainSelection:
-    """What one chain plays: ``k`` postures, from the ranking of its pool rows."""
+    """What one chain plays: a design of ``k`` pool rows, and the ranking of the others."""
 
     k: int
+    pool_rows: list[int]
+    """The ``k`` pool rows of the design, in the order they are played."""
     ranked_rows: list[int]
-    """Pool rows, best first: the first ``k`` are the design, the rest its replacements."""
+    """Every candidate of the chain, best first (what `next_ranked` replacement walks)."""
     details: dict[str, Any] = field(default_factory=dict)
     """The selection's record for the report (O1, bound, efficiency, rule, DETMAX...)."""
 
     def to_json_dict(self) -> dict:
-        return {"k": self.k, **self.details, "ranked_rows": list(self.ranked_rows)}
+        return {"k": self.k, **self.details, "pool_rows": list(self.pool_rows),
+                "ranked_rows": list(self.ranked_rows)}
 
     @classmethod
     def from_json_dict(cls, d: dict) -> ChainSelection:
         d = dict(d)
-        return cls(int(d.pop("k")), [int(r) for r in d.pop("ranked_rows")], d)
+        return cls(int(d.pop("k")), [int(r) for r in d.pop("pool_rows")],
+                   [int(r) for r in d.pop("ranked_rows")], d)
 
 
 @dataclass(frozen=True)
