@@ -141,6 +141,23 @@ class PredictedK:
     evaluated: dict[int, float]
 
 
+def first_bounded(info: CandidateInformation, order: np.ndarray, k_min: int,
+                  prior_sqrt_information=None) -> int:
+    """Smallest k >= ``k_min`` whose prefix ``order[:k]`` has a bounded covariance under
+    ``info``'s (absolute) whitening: the first regular prefix by O1 can still be numerically
+    singular there (a 60-candidate pool, k = 26). ``len(order)`` when none is."""
+    for k in range(k_min, len(order) + 1):
+        M = info.matrix(order[:k])
+        if prior_sqrt_information is not None:
+            M = M + np.diag(np.square(np.asarray(prior_sqrt_information, dtype=float)))
+        try:
+            np.linalg.cholesky(M)
+            return k
+        except np.linalg.LinAlgError:
+            continue
+    return len(order)
+
+
 def smallest_k_meeting(info: CandidateInformation, floor_var: np.ndarray, order: np.ndarray,
                        k_min: int, k_max: int, target_z_m: float | None = None,
                        floor_tolerance: float = 0.5, prior_sqrt_information=None,
@@ -162,7 +179,12 @@ def smallest_k_meeting(info: CandidateInformation, floor_var: np.ndarray, order:
 
     def at(k: int) -> tuple[bool, float]:
         if k not in preds:
-            preds[k] = predict_design(info, floor_var, design(k), prior_sqrt_information)
+            try:
+                preds[k] = predict_design(info, floor_var, design(k), prior_sqrt_information)
+            except PlanecalError:  # unbounded below k_max: more postures are needed
+                if k == k_max:
+                    raise
+                return False, float("nan")
             evaluated[k] = float(preds[k].mean_abs[0])
         p = preds[k]
         goal = target_z_m if target_z_m else (1.0 + floor_tolerance) * p.floor_mean_abs[0]

@@ -11,7 +11,12 @@ import numpy as np
 from planecal.calib import ErrorSigmas, GaussianPrior, NoiseModel
 from planecal.calib.design.exchange import refine
 from planecal.calib.design.pool import PoolPostures
-from planecal.calib.design.prediction import predict_design, smallest_k_meeting, with_noise
+from planecal.calib.design.prediction import (
+    first_bounded,
+    predict_design,
+    smallest_k_meeting,
+    with_noise,
+)
 from planecal.config import SelectionConfig
 from planecal.errors import PlanecalError
 from planecal.selection import ModelSelection, SelectionOptions, select_model
@@ -119,6 +124,7 @@ def select_chain(pool: PoolPostures, side: str, config: SelectionConfig, seed: i
             raise PlanecalError("k_rule 'predicted' needs the identification's noise model")
         search = {"target_z_m": config.target_z_mm * _MM or None,
                   "floor_tolerance": config.floor_tolerance}
+        k_first = first_bounded(predictor.info, sel.iroc.order, k_first)
         k_max = max(k_first, min(config.max_per_chain, sel.info.n_candidates))
         predicted_k = smallest_k_meeting(predictor.info, predictor.floor_var, sel.iroc.order,
                                          k_first, k_max, **search)
