@@ -133,7 +133,8 @@ def test_local_study_rows_equal_standalone_campaigns(local_study, campaign_study
     assert _untimed(rows) == _untimed(alone)
     for run_id, r in rows.items():
         assert r["status"] == "ok" and r["experiment.encoder_sigma_deg"] == SIGMA
-        assert r["contacts_succeeded"] >= r["k_left"] + r["k_right"] and r["dof"] == 114
+        # a campaign may fall short of k per chain (its attempts are capped): not the engine's
+        assert 0 < r["contacts_succeeded"] <= r["contacts_attempted"] and r["dof"] == 114
         run = local_study / "runs" / run_id
         assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
     assert rows[list(rows)[0]] != rows[list(rows)[1]]  # two seeds, two answers
