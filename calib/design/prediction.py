@@ -64,6 +64,14 @@ class PredictedError:
                 "z_over_floor": self.z_over_floor, "n_postures": self.n_postures}
 
 
+def _information(info: CandidateInformation, idx, prior_sqrt_information=None) -> np.ndarray:
+    """Information of the candidates ``idx``, plus the prior's when there is one."""
+    M = info.matrix(idx)
+    if prior_sqrt_information is not None:
+        M = M + np.diag(np.square(np.asarray(prior_sqrt_information, dtype=float)))
+    return M
+
+
 def design_covariance(info: CandidateInformation, idx, prior_sqrt_information=None
                       ) -> np.ndarray:
     """Covariance of the GLS (or, with a prior, MAP) estimate from the candidates ``idx``.
@@ -72,11 +80,8 @@ def design_covariance(info: CandidateInformation, idx, prior_sqrt_information=No
     so that its inverse information is a covariance in m and rad. Raises `PlanecalError` when
     the design does not identify every direction and there is no prior.
     """
-    M = info.matrix(idx)
-    if prior_sqrt_information is not None:
-        M = M + np.diag(np.square(np.asarray(prior_sqrt_information, dtype=float)))
     try:
-        L = np.linalg.cholesky(M)
+        L = np.linalg.cholesky(_information(info, idx, prior_sqrt_information))
     except np.linalg.LinAlgError:
         raise PlanecalError(f"the design of {len(np.atleast_1d(idx))} postures does not "
                             "identify every base parameter: its covariance is unbounded "
@@ -147,11 +152,8 @@ def first_bounded(info: CandidateInformation, order: np.ndarray, k_min: int,
     ``info``'s (absolute) whitening: the first regular prefix by O1 can still be numerically
     singular there (a 60-candidate pool, k = 26). ``len(order)`` when none is."""
     for k in range(k_min, len(order) + 1):
-        M = info.matrix(order[:k])
-        if prior_sqrt_information is not None:
-            M = M + np.diag(np.square(np.asarray(prior_sqrt_information, dtype=float)))
         try:
-            np.linalg.cholesky(M)
+            np.linalg.cholesky(_information(info, order[:k], prior_sqrt_information))
             return k
         except np.linalg.LinAlgError:
             continue

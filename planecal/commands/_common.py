@@ -61,9 +61,10 @@ def nonneg_float(text: str) -> float:
 
 
 def add_scenario_arguments(p: argparse.ArgumentParser, scenario_help: str,
-                           out_help: str) -> None:
-    """The positional SCENARIO.toml and the required ``--out DIR`` of scenario commands."""
-    p.add_argument("scenario", type=Path, metavar="SCENARIO.toml", help=scenario_help)
+                           out_help: str, dest: str = "scenario",
+                           metavar: str = "SCENARIO.toml") -> None:
+    """The positional input file (a scenario, or a study) and the required ``--out DIR``."""
+    p.add_argument(dest, type=Path, metavar=metavar, help=scenario_help)
     p.add_argument("--out", type=Path, required=True, metavar="DIR", help=out_help)
 
 

@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from planecal.commands._common import positive_int
+from planecal.commands._common import add_scenario_arguments, positive_int
 
 
 def add_parser(sub) -> None:
@@ -17,8 +15,8 @@ def add_parser(sub) -> None:
                     "RAY_AUTH_TOKEN_PATH). Each finished run goes to DIR/runs/<run_id>/ and "
                     "as a row into DIR/results.csv and DIR/results.json; DIR/report.md sums "
                     "up per grid cell. Needs the 'cluster' extra (Ray).")
-    p.add_argument("study", type=Path, metavar="STUDY.toml", help="study file (see studies/)")
-    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="study folder")
+    add_scenario_arguments(p, "study file (see studies/)", "study folder", dest="study",
+                           metavar="STUDY.toml")
     p.add_argument("--address", metavar="HOST:PORT",
                    help="join this Ray cluster (default: RAY_ADDRESS, else a local instance)")
     p.add_argument("--resume", action="store_true",
