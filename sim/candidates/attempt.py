@@ -17,6 +17,7 @@ from planecal.models import CHAIN_NAMES, Bench
 from planecal.models.statics import arm_torque_ratio
 from planecal.sim.candidates.collision import CollisionScene
 from planecal.sim.candidates.posture_ik import REVERSED_STATUS, IKSettings, PostureIK
+from planecal.sim.control.motion import MOTION_REJECTIONS, MotionLimits
 
 ACCEPTED = "accepted"
 IK_REASONS = {
@@ -29,7 +30,7 @@ IK_REASONS = {
 """IPOPT statuses with a reason of their own; any other failure to converge is ``ik_failed``."""
 REJECTIONS = ("ik_infeasible", "ik_iteration_limit", "ik_hand_reversed", "ik_time_budget",
               "ik_failed", "joint_limits", "com_margin", "torque_limit", "self_collision",
-              "table_collision")
+              "table_collision", *MOTION_REJECTIONS)
 """Rejection reasons, in the order the checks run (an attempt counts under its first failure)."""
 RESIDUAL_TOLERANCE = 1e-9
 """Largest accepted violation [m, rad] of the IK's equality constraints (feet and contact)."""
@@ -47,6 +48,9 @@ class AttemptSettings:
     """Largest gravity torque of the touching arm's joints over their effort limits: the
     controller refuses postures above 1, and the approach pose and the contact force need
     some headroom."""
+    motion: MotionLimits | None = MotionLimits()
+    """What the contact's planned motion must keep to (`planecal.sim.control.motion`); None:
+    the final posture alone is checked."""
 
     def __post_init__(self):
         if self.ik.max_torque_ratio > self.max_torque_ratio:
@@ -95,6 +99,7 @@ class CandidateSampler:
         self.settings = settings or AttemptSettings()
         self.scene = CollisionScene(self.bench)
         self._ik: dict[str, PostureIK] = {}
+        self._planner = None
 
     def ik(self, chain: str) -> PostureIK:
         if chain not in self._ik:
@@ -141,4 +146,20 @@ class CandidateSampler:
             return "self_collision", c.min_m
         if c.table_m < self.settings.min_clearance_m:
             return "table_collision", c.min_m
+        if self.settings.motion is not None:
+            check = self.motion_check(chain, q_ff)
+            if not check.ok:
+                return check.reason, c.min_m
         return ACCEPTED, c.min_m
+
+    def motion_check(self, chain: str, q_free_flyer: np.ndarray):
+        """Plan and certify the motion the experiment will play to this posture."""
+        if self._planner is None:
+            from planecal.sim.control.motion import MotionPlanner
+            from planecal.sim.ik.planning_model import PlanningModel
+            from planecal.sim.options import ContactOptions
+
+            self._planner = MotionPlanner(PlanningModel(bench=self.bench), ContactOptions(),
+                                          self.scene, self.settings.motion)
+        plan = self._planner.plan(chain, np.asarray(q_free_flyer, dtype=float))
+        return getattr(plan, "check", plan)

@@ -157,6 +157,7 @@ class CollisionScene:
         allowed = {side: set(self._allowed_pairs(side)) for side in ("left", "right")}
         self._table_pairs = {side: np.array([k for k in range(self._n_self, len(pairs))
                                              if k not in allowed[side]]) for side in allowed}
+        self._table_pairs[None] = np.arange(self._n_self, len(pairs))  # free hands: all pairs
         self._self_pairs = np.arange(self._n_self)
         self._gd = pin.GeometryData(self.geom)
         request = self._gd.distanceRequests[0]
@@ -216,9 +217,11 @@ class CollisionScene:
         request.cached_gjk_guess, request.cached_support_func_guess = self._fresh_guess
         return float(pin.computeDistance(self.geom, self._gd, int(k)).min_distance)
 
-    def _smallest(self, pairs: np.ndarray, bound: np.ndarray) -> tuple[float, int]:
-        """Smallest exact distance over ``pairs`` and its pair, visiting pairs by bound."""
-        best, best_k = np.inf, -1
+    def _smallest(self, pairs: np.ndarray, bound: np.ndarray, cap: float = np.inf
+                  ) -> tuple[float, int]:
+        """Smallest exact distance over ``pairs`` and its pair, visiting pairs by bound (pairs
+        farther than ``cap`` are not computed: ``cap`` is returned when none is nearer)."""
+        best, best_k = cap, -1
         for k in pairs[np.argsort(bound[pairs], kind="stable")]:
             if bound[k] > best + BOUND_SLACK_M:
                 break
@@ -232,9 +235,13 @@ class CollisionScene:
         """(robot-robot pairs, robot-table pairs) checked."""
         return self._n_self, len(self.geom.collisionPairs) - self._n_self
 
-    def clearance(self, q_free_flyer: np.ndarray, contact_side: str) -> Clearance:
-        """Smallest self and table distances [m] at a free-flyer configuration."""
-        side = get_chain(contact_side).side
+    def clearance(self, q_free_flyer: np.ndarray, contact_side: str | None,
+                  cap_m: float = np.inf) -> Clearance:
+        """Smallest self and table distances [m] at a free-flyer configuration; the fingertips
+        of ``contact_side`` may touch the table (None: no hand is touching, every pair counts).
+        Distances are exact below ``cap_m`` and read ``cap_m`` above it (a cheap threshold
+        test: far pairs are never computed)."""
+        side = None if contact_side is None else get_chain(contact_side).side
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self._gd,
                                      np.asarray(q_free_flyer, dtype=float))
         centers = np.array([M.rotation @ c + M.translation
@@ -242,10 +249,12 @@ class CollisionScene:
         r = self._sphere_radius
         bound = (np.linalg.norm(centers[self._first] - centers[self._second], axis=1)
                  - r[self._first] - r[self._second])
-        self_m, k_self = self._smallest(self._self_pairs, bound)
-        table_m, k_table = self._smallest(self._table_pairs[side], bound)
+        self_m, k_self = self._smallest(self._self_pairs, bound, cap_m)
+        table_m, k_table = self._smallest(self._table_pairs[side], bound, cap_m)
         return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table))
 
     def _pair(self, k: int) -> tuple[str, str]:
+        if k < 0:
+            return "", ""
         cp = self.geom.collisionPairs[k]
         return self._names[cp.first], self._names[cp.second]

@@ -12,6 +12,7 @@ from planecal.models import CHAIN_NAMES, Bench
 from planecal.settings import within
 from planecal.sim.candidates.attempt import AttemptSettings
 from planecal.sim.candidates.posture_ik import IKSettings
+from planecal.sim.control.motion import MotionLimits
 
 IK_TORQUE_HEADROOM = 0.02
 """How much tighter [effort ratio] the IK bounds the arm torques than the check after it: IPOPT
@@ -31,7 +32,14 @@ class CandidatesConfig:
             towards the chain's own side (mirrored for the right chain).
         yaw_range_deg: allowed contact-frame yaw [deg] about the table normal; [-180, 180] is free.
         joint_margin_rad: distance [rad] kept from every joint limit.
-        com_margin_m: distance [m] of the CoM projection inside the support polygon.
+        com_margin_m: distance [m] of the CoM projection inside the support polygon (45 mm:
+            the true robot's CoM sits 10-15 mm off the plan and the servoed body sways by
+            ~8 mm; at the old 30 mm 36 % of 586 played contacts broke balance, above 40 mm 2 %).
+        motion_check: certify the motion the experiment plays to each candidate
+            (`planecal.sim.control.motion`): clearances, centre of pressure, limits and torques
+            along the timed path; a failure is a ``motion_*`` rejection.
+        motion_cop_margin_m: distance [m] the planned centre of pressure keeps inside the
+            support polygon along that motion, the contact force at the goal included.
         min_clearance_m: smallest distance [m] between bodies, and to the table (fingertips of
             the touching hand excepted).
         max_torque_ratio: largest static gravity torque of the touching arm's joints over their
@@ -53,7 +61,9 @@ class CandidatesConfig:
     yaw_range_deg: tuple[float, float] = field(
         default=(-180.0, 180.0), metadata={**within(-180.0, 180.0), "ordered": True})
     joint_margin_rad: float = field(default=0.05, metadata=within(0.0, 0.5))
-    com_margin_m: float = field(default=0.03, metadata=within(0.0, 0.2))
+    com_margin_m: float = field(default=0.045, metadata=within(0.0, 0.2))
+    motion_check: bool = True
+    motion_cop_margin_m: float = field(default=0.035, metadata=within(0.0, 0.2))
     min_clearance_m: float = field(default=0.005, metadata=within(0.0, 0.1))
     max_torque_ratio: float = field(default=0.85, metadata=within(0.05, 1.0))
     max_iterations: int = field(default=40, metadata=within(1, 100000))
@@ -69,7 +79,13 @@ class CandidatesConfig:
                           max_iterations=self.max_iterations,
                           time_budget_s=self.solve_time_budget_s,
                           max_torque_ratio=self.max_torque_ratio - IK_TORQUE_HEADROOM),
-            min_clearance_m=self.min_clearance_m, max_torque_ratio=self.max_torque_ratio)
+            min_clearance_m=self.min_clearance_m, max_torque_ratio=self.max_torque_ratio,
+            motion=self.motion_limits())
+
+    def motion_limits(self) -> MotionLimits | None:
+        """What a candidate's planned motion keeps to (None: motions are not certified)."""
+        return MotionLimits(self.min_clearance_m, self.motion_cop_margin_m) \
+            if self.motion_check else None
 
     def chain_targets(self, side: str, bench: Bench | None = None) -> np.ndarray:
         """(T, 2) targets [m] of one chain in the table-plane frame, a grid (x-major)."""

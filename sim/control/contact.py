@@ -19,12 +19,15 @@ import pinocchio as pin
 
 from planecal.models import get_chain
 from planecal.sim.control.contact_result import PHASES, ContactResult, GroundTruth
-from planecal.sim.control.free_motion import POSTURE_RATE, FreeMotionEpisode
+from planecal.sim.control.free_motion import FreeMotionEpisode
 from planecal.sim.control.monitor import Abort
+from planecal.sim.control.motion import ContactMotion
 from planecal.sim.vec import cross3, norm
 from planecal.sim.world.geometry import polygon_margin_m
 from planecal.sim.world.ground_truth import contact_z_roll_pitch, table_contacts
 
+POSTURE_RATE = 3.0
+"""Rate [1/s] at which the posture pull of the contact phases closes the gap to the goal."""
 BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
 MAX_BOOST = 20.0
@@ -205,18 +208,19 @@ class ContactEpisode(FreeMotionEpisode):
 
     # ---- whole episode -------------------------------------------------------------------
 
-    def run(self, q_goal: np.ndarray, q_transfer: np.ndarray) -> ContactResult:
-        """Play the phases from the robot's current reference to ``q_goal`` through the
-        transfer posture ``q_transfer`` above it."""
+    def run(self, motion: ContactMotion) -> ContactResult:
+        """Play the phases from the robot's current reference: the planned free motion
+        (`planecal.sim.control.motion`: its waypoints, in its durations) to the transfer
+        posture above the goal, then the contact at ``motion.q_goal``."""
         wall = time.perf_counter()
         self._limit_ticks = 0
-        self._q_goal = q_goal
+        self._q_goal = q_goal = motion.q_goal
         recorded = (None, None, None)
         p_goal = self.robot.planning.contact_pose(q_goal, self.side)[:3, 3]
         try:
             self.phase = PHASES.index("free")
-            self.lift(p_goal, self.o.transfer_height_m)
-            self.transfer(q_transfer, p_goal)
+            for q_via, duration in zip(motion.waypoints, motion.durations_s):
+                self.joint_move(q_via, duration)
             self.settle_and_tare()
             self.phase = PHASES.index("descend")
             self.descend(p_goal)

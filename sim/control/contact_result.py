@@ -22,6 +22,12 @@ REASONS = {
     "balance_violation": "the feet's centre of pressure left the support polygon",
     "unstable": "the simulation diverged or MuJoCo raised a warning",
     "timeout": "the whole contact took longer than allowed",
+    "motion_unreachable": "no transfer pose above the goal (planned, not played)",
+    "motion_torque": "the planned motion needs too much gravity torque (not played)",
+    "motion_joint_limit": "the planned motion leaves the joint limits (not played)",
+    "motion_collision": "the planned motion comes closer than the clearance (not played)",
+    "motion_balance": "the planned centre of pressure leaves the margin (not played)",
+    "not_three_point": "the recorded contact is not a 3-point contact by the plan's geometry",
 }
 """The fixed vocabulary of `ContactResult.reason`, with what each means."""
 

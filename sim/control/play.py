@@ -17,15 +17,15 @@ from planecal.models import get_chain
 from planecal.models.lie import rot_z, transform
 from planecal.sim.control.contact import ContactEpisode
 from planecal.sim.control.contact_result import ContactResult, TimeSeries
+from planecal.sim.control.motion import (
+    MAX_TORQUE_RATIO,
+    ContactMotion,
+    MotionLimits,
+    MotionPlanner,
+)
 from planecal.sim.ik.types import IKSolution
 from planecal.sim.options import ContactOptions
 from planecal.sim.robot.sim_robot import SimRobot
-
-MAX_TORQUE_RATIO = 1.0
-"""Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
-approach posture may need (above it the servo saturates and the arm sags)."""
-APPROACH_TOL = (1e-4, 1e-3)
-"""Accuracy ([m], [rad]) the approach pose needs: it only has to be above the goal."""
 
 Goal = np.ndarray | Mapping[str, float]
 """A planning configuration (nq,) or joint angles [rad] by name (base from the left sole)."""
@@ -102,11 +102,14 @@ def _failure(side: str, reason: str, detail: str) -> ContactResult:
 
 
 def play_contact(robot: SimRobot, side: str, goal: Goal,
-                 options: ContactOptions | None = None) -> ContactResult:
+                 options: ContactOptions | None = None,
+                 limits: MotionLimits | None = None) -> ContactResult:
     """From the robot's current state, play one contact towards a goal posture.
 
-    Returns a failure (never raises) when the goal is outside the joint limits, when no
-    approach pose can be planned, or when any phase fails.
+    The motion is planned and certified first (`planecal.sim.control.motion`, with ``limits``:
+    give the candidate pool's, so that the route is the one the pool certified). Returns a
+    failure (never raises) when the goal is outside the joint limits, when no certified
+    motion exists (a ``motion_*`` reason: nothing is played), or when any phase fails.
     """
     o = options or ContactOptions()
     side = get_chain(side).side
@@ -116,40 +119,41 @@ def play_contact(robot: SimRobot, side: str, goal: Goal,
     if bad:
         return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}")
     with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
-        return _play_admitted(robot, side, q_goal, o)
+        return _play_admitted(robot, side, q_goal, o, limits)
 
 
-def _play_admitted(robot: SimRobot, side: str, q_goal: np.ndarray,
-                   o: ContactOptions) -> ContactResult:
-    T_goal = robot.planning.contact_pose(q_goal, side)
-    n = robot.planning.bench.table.plane_in_world()[:3, 2]
-    for fraction in (1.0, 0.75, 0.5):  # lower transfer poses when the arm cannot reach higher
-        height = max(o.approach_height_m, fraction * o.transfer_height_m)
-        T_app = T_goal.copy()
-        T_app[:3, 3] += height * n
-        app = robot.ik.solve(side, T_app, q_goal, tol_m=APPROACH_TOL[0],
-                             tol_rad=APPROACH_TOL[1])
-        if app.converged and robot.ik.torque_ratio(app.q, side) <= MAX_TORQUE_RATIO:
-            break
-    if not app.converged:
-        return _failure(side, "unreachable", f"no approach pose {1e3 * height:.0f}"
-                        f" mm above the goal (error {1e3 * app.position_error_m:.2f} mm)")
-    for label, q in (("goal", q_goal), ("approach", app.q)):
-        ratio = robot.ik.torque_ratio(q, side)
-        if ratio > MAX_TORQUE_RATIO:
-            return _failure(side, "torque_limit", f"the {label} posture needs {100 * ratio:.0f} %"
-                                                  f" of an arm joint's effort limit")
+def _play_admitted(robot: SimRobot, side: str, q_goal: np.ndarray, o: ContactOptions,
+                   limits: MotionLimits | None) -> ContactResult:
+    plan = motion_planner(robot, o, limits).plan(side, q_goal)
+    if not isinstance(plan, ContactMotion):
+        return _failure(side, plan.reason, plan.detail)
     if robot.q_ref is None:
         robot.stand()
-    return ContactEpisode(robot, side, o).run(q_goal, app.q)
+    return ContactEpisode(robot, side, o).run(plan)
+
+
+def motion_planner(robot: SimRobot, o: ContactOptions, limits: MotionLimits | None = None
+                   ) -> MotionPlanner:
+    """The robot's planner of contact motions for ``o`` and ``limits`` (built once: the same
+    planning model, nominal stance, clearance scene and limits as the candidate pool's
+    certificate, so that it picks the same route)."""
+    limits = limits or MotionLimits()
+    cache = robot.__dict__.setdefault("_motion_planners", {})
+    if (o, limits) not in cache:
+        from planecal.sim.candidates.collision import CollisionScene
+
+        cache[(o, limits)] = MotionPlanner(robot.planning, o,
+                                           CollisionScene(robot.planning.bench), limits)
+    return cache[(o, limits)]
 
 
 def play_target(robot: SimRobot, side: str, target: TableTarget,
-                options: ContactOptions | None = None) -> ContactResult:
+                options: ContactOptions | None = None,
+                limits: MotionLimits | None = None) -> ContactResult:
     """Plan a goal on a table target with the planning model, then play it."""
     sol = plan_goal(robot, side, target)
     if not sol.converged:
         return _failure(side, "unreachable", f"target ({target.x_m:.3f}, {target.y_m:.3f}) m: "
                         f"planning error {1e3 * sol.position_error_m:.2f} mm, tilt "
                         f"{np.degrees(sol.tilt_error_rad):.3f} deg")
-    return play_contact(robot, side, sol.q, options)
+    return play_contact(robot, side, sol.q, options, limits)

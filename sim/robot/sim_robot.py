@@ -25,6 +25,15 @@ IDLE_ELBOW_RAD = -1.8
 """Elbow angle [rad] of an idle arm: its hand rises to about 1.2 m, clear of the table."""
 
 
+def standing_configuration(planning: PlanningModel, ik: WholeBodyIK) -> np.ndarray:
+    """Half-sitting with both elbows flexed (`IDLE_ELBOW_RAD`: an idle hand stays above the
+    table top whatever the torso does), both soles where ``ik`` holds them."""
+    joints = {f"arm_{s}_4_joint": IDLE_ELBOW_RAD for s in ("left", "right")}
+    q = planning.configuration(joints)
+    q[:7] = planning.base_from_foot(joints, "left")
+    return ik.project(q)
+
+
 class SimRobot:
     """Controller-side access to a scene.
 
@@ -96,12 +105,8 @@ class SimRobot:
         return self.planning.configuration(joints, self.planning.base_from_foot(joints))
 
     def standing_configuration(self) -> np.ndarray:
-        """Half-sitting with both elbows flexed (`IDLE_ELBOW_RAD`: an idle hand stays above the
-        table top whatever the torso does), both soles at their standing placements."""
-        joints = {f"arm_{s}_4_joint": IDLE_ELBOW_RAD for s in ("left", "right")}
-        q = self.planning.configuration(joints)
-        q[:7] = self.planning.base_from_foot(joints, "left")
-        return self.ik.project(q)
+        """The stance (`standing_configuration`)."""
+        return standing_configuration(self.planning, self.ik)
 
     def stand(self, q_ref: np.ndarray | None = None, settle_s: float = 1.0) -> None:
         """Place the true robot at ``q_ref`` (default: half-sitting) and let it settle under

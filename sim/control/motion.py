@@ -1,0 +1,373 @@
+"""The motion a contact plays, planned and certified before the robot moves.
+
+A contact's free motion goes from the standing posture to the transfer posture above the goal
+through zero or one via posture, each segment a min-jerk joint motion projected on the held soles
+(`FreeMotionEpisode.joint_move`), timed by the joint, body and hand speed bounds and the planned
+centre of pressure (`planecal.sim.control.zmp`). The hand then descends along the table normal to
+the goal. `MotionPlanner.plan` tries a few routes (direct; the arm first, then the body; the body
+first, then the arm) and certifies each on the nominal model along the timed path as it will be
+played: clearances (robot-robot and robot-table, the touching fingertips included until the
+descent), the centre of pressure with inertia and, at the goal, the contact force, inside the
+feet by a margin, joint limits and the torso's and arm's gravity torques. The candidate pool keeps
+only certified candidates and the experiment plays the same plan (same waypoints, same
+durations), so that a certified contact fails only for what the plan cannot see (the true
+geometry, compliance, contact dynamics, noise).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from planecal.models import get_chain
+from planecal.models.chains import TORSO_JOINTS, classify_joint
+from planecal.sim.control.zmp import cop_limited_duration, feet_wrenches, min_jerk, planned_path
+from planecal.sim.ik.planning_model import PlanningModel
+from planecal.sim.ik.whole_body_ik import WholeBodyIK
+from planecal.sim.options import ContactOptions
+from planecal.sim.world.geometry import polygon_margin_m
+
+MAX_TORQUE_RATIO = 1.0
+"""Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
+transfer posture may need (above it the servo saturates and the arm sags)."""
+PATH_TORQUE_RATIO = 0.95
+"""Largest torso or arm gravity torque (fraction of the effort limit) along a free motion."""
+TRANSFER_TOL = (1e-4, 1e-3)
+"""Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
+WAYPOINT_S = 0.05
+"""Spacing [s] of the sole-projected waypoints of joint motions (played linearly between)."""
+CHECK_PER_WAYPOINT = 2
+"""Checked samples per waypoint interval (25 ms: under 15 mm of hand travel at full speed)."""
+CLEARANCE_CAP_M = 0.01
+"""Clearances are computed exactly below this [m] (the reported worst clearance is capped)."""
+RAISED_M = 0.15
+"""Extra height [m] of the raised route's via pose above the transfer pose."""
+DESCENT_SAMPLES = 12
+"""Checked postures of the descent from the transfer pose to the goal."""
+ROUTES = ("direct", "arm_first", "body_first", "raised")
+"""Routes tried in turn: straight to the transfer posture; the arms first, then the legs and
+torso; the legs and torso first, then the arms; through a pose with the hand `RAISED_M` higher
+(over the table's edge)."""
+MOTION_REJECTIONS = ("motion_unreachable", "motion_torque", "motion_joint_limit",
+                     "motion_collision", "motion_balance")
+"""Why a motion is not certified (the first failing check of the last route tried)."""
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """What a certified motion keeps to.
+
+    Attributes:
+        clearance_m: smallest distance [m] between bodies, and to the table, all along the
+            free motion (the touching fingertips too) and the descent (but them).
+        cop_margin_m: distance [m] the planned centre of pressure stays inside the feet's
+            support polygon all along, the contact force at the goal included: it has to hold
+            the true robot's CoM offset (~10-15 mm with the default injected errors) and the
+            sway of the servoed body (~+-8 mm), measured on 890 played contacts.
+    """
+
+    clearance_m: float = 0.005
+    cop_margin_m: float = 0.035
+
+
+@dataclass(frozen=True)
+class MotionCheck:
+    """The certificate of a planned motion (or why there is none)."""
+
+    ok: bool
+    reason: str
+    """"ok" or one of `MOTION_REJECTIONS`."""
+    detail: str
+    route: str = ""
+    cop_margin_min_m: float = np.nan
+    clearance_min_m: float = np.nan
+    torque_ratio_max: float = np.nan
+
+    def to_json_dict(self) -> dict:
+        return {"ok": self.ok, "reason": self.reason, "detail": self.detail, "route": self.route,
+                "cop_margin_min_m": _finite(self.cop_margin_min_m),
+                "clearance_min_m": _finite(self.clearance_min_m),
+                "torque_ratio_max": _finite(self.torque_ratio_max)}
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if np.isfinite(x) else None
+
+
+@dataclass(frozen=True)
+class ContactMotion:
+    """A planned contact motion: the free motion's waypoints and durations, then the descent.
+
+    Attributes:
+        side: the touching hand.
+        q_goal: the goal posture (planning configuration).
+        q_transfer: the posture with the hand ``transfer_height`` above the goal.
+        waypoints: postures the free motion goes to in turn (the last is ``q_transfer``).
+        durations_s: duration [s] of each segment.
+        check: its certificate.
+    """
+
+    side: str
+    q_goal: np.ndarray
+    q_transfer: np.ndarray
+    waypoints: tuple[np.ndarray, ...]
+    durations_s: tuple[float, ...]
+    check: MotionCheck
+
+    @property
+    def duration_s(self) -> float:
+        return float(sum(self.durations_s))
+
+
+def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: np.ndarray,
+                  side: str, support: np.ndarray, span_m: float = 0.0, span_rad: float = 0.0,
+                  data: pin.Data | None = None) -> float:
+    """Duration [s] of a min-jerk free motion: bounded joint speeds (the legs and the torso
+    pitch, which carry the CoM, slower), bounded hand speeds, and slow enough that the planned
+    centre of pressure (inertia and angular momentum included) stays within
+    ``max_cop_shift_m`` of the static one and inside the feet (`cop_limited_duration`)."""
+    model = ik.robot.model
+    dq = np.abs(pin.difference(model, q_from, q_to))
+    body = _body_indices(ik.robot)
+    if span_m == 0.0 and span_rad == 0.0:
+        T0, T1 = (pin.SE3(ik.robot.contact_pose(q, side)) for q in (q_from, q_to))
+        d = pin.log6(T0.actInv(T1)).vector
+        span_m, span_rad = float(np.linalg.norm(d[:3])), float(np.linalg.norm(d[3:]))
+    t_kin = max(o.min_free_duration_s, 1.875 * dq[6:].max() / o.free_speed_rad_s,
+                1.875 * dq[body].max() / o.body_speed_rad_s,
+                1.875 * span_m / o.hand_speed_m_s, 1.875 * span_rad / o.hand_speed_rad_s)
+    path = planned_path(model, lambda q: ik.project(q, iterations=3), q_from, q_to)
+    return cop_limited_duration(model, data or model.createData(), path, o.max_cop_shift_m,
+                                t_kin, support)
+
+
+def _body_indices(robot: PlanningModel) -> np.ndarray:
+    return np.array([robot.idx_v(j) for j in robot.joint_names
+                     if classify_joint(j).role == "leg" or j == TORSO_JOINTS[1]])
+
+
+def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
+                  duration_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The played form of a min-jerk joint motion: waypoint times [s] and the postures there,
+    projected on the held soles (the reference is interpolated linearly between them)."""
+    model = ik.robot.model
+    n_way = max(1, int(np.ceil(duration_s / WAYPOINT_S)))
+    times = np.linspace(0.0, duration_s, n_way + 1)
+    way = [q_start.copy()]
+    for t in times[1:]:
+        way.append(ik.project(pin.interpolate(model, q_start, q_target,
+                                              min_jerk(t / duration_s)), iterations=3))
+    return times, way
+
+
+class MotionPlanner:
+    """Plans and certifies contact motions on a planning model (sim-free).
+
+    Args:
+        planning: the controller's model (nominal for the pool and the experiment).
+        options: the contact state machine's knobs (speeds, heights, target force).
+        collision: clearance queries of the nominal scene
+            (`planecal.sim.candidates.collision.CollisionScene`).
+        limits: what a certified motion keeps to.
+        support: (k, 2) support polygon (CCW, world) the centre of pressure is checked against
+            (default: the nominal footprints' hull).
+    """
+
+    def __init__(self, planning: PlanningModel, options: ContactOptions, collision,
+                 limits: MotionLimits | None = None, support: np.ndarray | None = None):
+        self.planning = planning
+        self.o = options
+        self.ik = WholeBodyIK(planning)
+        self.collision = collision
+        self.limits = limits or MotionLimits()
+        if support is None:
+            from planecal.sim.candidates.support import support_polygon
+
+            support = support_polygon(planning.bench).vertices_xy_m
+        self.support = np.asarray(support, dtype=float)
+        self._data = planning.model.createData()
+        self._effort = planning.model.effortLimit.copy()
+
+    # ---- postures ------------------------------------------------------------------------
+
+    def standing_configuration(self) -> np.ndarray:
+        """The stance every contact starts from (`SimRobot.standing_configuration`)."""
+        from planecal.sim.robot.sim_robot import standing_configuration
+
+        return standing_configuration(self.planning, self.ik)
+
+    def transfer_posture(self, side: str, q_goal: np.ndarray):
+        """The posture with the hand above the goal along the table normal, at the transfer
+        height (lower when the arm cannot reach higher), from the goal's IK branch; or the
+        rejection (reason, detail)."""
+        T_goal = self.planning.contact_pose(q_goal, side)
+        n = self.planning.bench.table.plane_in_world()[:3, 2]
+        o = self.o
+        with self.ik.admitting(q_goal, com_margin_m=0.0):
+            for fraction in (1.0, 0.75, 0.5):
+                height = max(o.approach_height_m, fraction * o.transfer_height_m)
+                T = T_goal.copy()
+                T[:3, 3] += height * n
+                sol = self.ik.solve(side, T, q_goal, tol_m=TRANSFER_TOL[0],
+                                    tol_rad=TRANSFER_TOL[1])
+                if sol.converged and self.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
+                    return sol.q
+        if not sol.converged:
+            return ("motion_unreachable", f"no transfer pose {1e3 * height:.0f} mm above the "
+                                          f"goal (error {1e3 * sol.position_error_m:.2f} mm)")
+        return ("motion_torque", f"the transfer pose needs "
+                                 f"{100 * self.ik.torque_ratio(sol.q, side):.0f} % of an arm "
+                                 f"joint's effort limit")
+
+    def _via(self, route: str, side: str, q_start: np.ndarray, q_transfer: np.ndarray
+             ) -> list[np.ndarray]:
+        """The waypoints of a route (the last is the transfer posture)."""
+        if route == "direct":
+            return [q_transfer]
+        r = self.planning
+        if route == "raised":
+            T = r.contact_pose(q_transfer, side)
+            T[:3, 3] += RAISED_M * r.bench.table.plane_in_world()[:3, 2]
+            sol = self.ik.solve(side, T, q_transfer, tol_m=TRANSFER_TOL[0],
+                                tol_rad=TRANSFER_TOL[1])
+            return [sol.q, q_transfer] if sol.converged else []
+        arms = [r.idx_q(j) for j in r.joint_names if classify_joint(j).role == "arm"]
+        if route == "arm_first":  # the arms to their transfer angles, the body still standing
+            q = q_start.copy()
+            q[arms] = q_transfer[arms]
+        else:  # the body to its transfer posture, the arms still at the stance
+            q = q_transfer.copy()
+            q[arms] = q_start[arms]
+        return [self.ik.project(q), q_transfer]
+
+    # ---- plan and certify ----------------------------------------------------------------
+
+    def plan(self, side: str, q_goal: np.ndarray, q_start: np.ndarray | None = None
+             ) -> ContactMotion | MotionCheck:
+        """The first certified route from ``q_start`` (default: the stance) to a contact at
+        ``q_goal``, or the last route's rejection."""
+        side = get_chain(side).side
+        q_start = self.standing_configuration() if q_start is None else q_start
+        q_transfer = self.transfer_posture(side, q_goal)
+        if isinstance(q_transfer, tuple):
+            return MotionCheck(False, *q_transfer)
+        bad = [j for j in self.planning.out_of_limits(q_goal) if not j.startswith("gripper")]
+        if bad:
+            return MotionCheck(False, "motion_joint_limit", f"goal outside the limits of {bad}")
+        first = None
+        with self.ik.admitting(q_goal):
+            for route in ROUTES:
+                way = self._via(route, side, q_start, q_transfer)
+                if not way:
+                    continue
+                durations, prev = [], q_start
+                for q in way:
+                    durations.append(free_duration(self.ik, self.o, prev, q, side, self.support,
+                                                   data=self._data))
+                    prev = q
+                check = self.certify(side, q_start, way, durations, q_goal, route)
+                if check.ok:
+                    return ContactMotion(side, q_goal.copy(), q_transfer, tuple(way),
+                                         tuple(durations), check)
+                first = first or check
+        return first  # the direct route's reason: what a straight motion would meet
+
+    def certify(self, side: str, q_start: np.ndarray, waypoints: list[np.ndarray],
+                durations_s: list[float], q_goal: np.ndarray, route: str = "") -> MotionCheck:
+        """Check the timed motion as it will be played (see the module docstring)."""
+        model = self.planning.model
+        worst = {"cop": np.inf, "clear": np.inf, "torque": 0.0}
+
+        def fail(reason: str, detail: str) -> MotionCheck:
+            return MotionCheck(False, reason, detail, route, worst["cop"], worst["clear"],
+                               worst["torque"])
+
+        prev = q_start
+        for q_to, T in zip(waypoints, durations_s):
+            times, way = joint_segment(self.ik, prev, q_to, T)
+            samples = [way[0]] + [pin.interpolate(model, way[k], way[k + 1],
+                                                  (i + 1) / CHECK_PER_WAYPOINT)
+                                  for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
+            for q in samples:
+                why = self._posture_fault(q, side, None, worst)
+                if why:
+                    return fail(*why)
+            # the inertia from the waypoints: the servos smooth the linear pieces between them
+            why = self._cop_fault(way, times[1] - times[0], worst)
+            if why:
+                return fail(*why)
+            prev = q_to
+        for s in np.linspace(0.0, 1.0, DESCENT_SAMPLES + 1)[1:]:
+            q = self.ik.project(pin.interpolate(model, prev, q_goal, s), iterations=3)
+            why = self._posture_fault(q, side, side, worst)
+            if why:
+                return fail(*why)
+        why = self._goal_cop_fault(q_goal, side, worst)
+        if why:
+            return fail(*why)
+        return MotionCheck(True, "ok", "motion certified", route, worst["cop"], worst["clear"],
+                           worst["torque"])
+
+    def _posture_fault(self, q: np.ndarray, side: str, touching: str | None,
+                       worst: dict) -> tuple[str, str] | None:
+        r = self.planning
+        bad = [j for j in r.out_of_limits(q) if not j.startswith("gripper")]
+        if bad:
+            return "motion_joint_limit", f"the path leaves the limits of {bad}"
+        tau = pin.computeGeneralizedGravity(r.model, self._data, q)
+        idx = [r.idx_v(j) for j in r.joint_names
+               if j.startswith(("torso_", f"arm_{side}_"))]
+        ratios = np.abs(tau[idx] / self._effort[idx])
+        ratio = float(ratios.max())
+        worst["torque"] = max(worst["torque"], ratio)
+        if ratio > PATH_TORQUE_RATIO:
+            j = [n for n in r.joint_names if n.startswith(("torso_", f"arm_{side}_"))]
+            return "motion_torque", (f"{j[int(np.argmax(ratios))]} at {100 * ratio:.0f} % of "
+                                     f"its effort limit on the path")
+        cap = max(CLEARANCE_CAP_M, self.limits.clearance_m)
+        c = self.collision.clearance(q, touching, cap_m=cap)
+        worst["clear"] = min(worst["clear"], c.min_m)
+        if c.self_m < self.limits.clearance_m:
+            return "motion_collision", (f"{c.self_pair[0]} and {c.self_pair[1]} "
+                                        f"{1e3 * c.self_m:.1f} mm apart on the path")
+        if c.table_m < self.limits.clearance_m:
+            return "motion_collision", (f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from "
+                                        f"the table on the path")
+        return None
+
+    def _cop_fault(self, samples: list[np.ndarray], dt: float, worst: dict
+                   ) -> tuple[str, str] | None:
+        """The centre of pressure of the timed samples (inertia included) inside the feet."""
+        if len(samples) < 3:
+            return None
+        T = dt * (len(samples) - 1)
+        gravity, inertia = feet_wrenches(self.planning.model, self._data, samples)
+        for g, i in zip(gravity, inertia):
+            w = g.vector + i.vector / T**2
+            p = np.array([-w[4] / w[2], w[3] / w[2]])
+            m = polygon_margin_m(self.support, p)
+            worst["cop"] = min(worst["cop"], m)
+            if m < self.limits.cop_margin_m:
+                return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
+                                          f"on the path (< {1e3 * self.limits.cop_margin_m:.0f})")
+        return None
+
+    def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict
+                        ) -> tuple[str, str] | None:
+        """At the goal under the target contact force (the table pushes the hand up)."""
+        r = self.planning
+        zero = np.zeros(r.nv)
+        tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
+        g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
+        p_hand = r.contact_pose(q_goal, side)[:3, 3]
+        f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
+        w = g - np.r_[f, np.cross(p_hand, f)]
+        p = np.array([-w[4] / w[2], w[3] / w[2]])
+        m = polygon_margin_m(self.support, p)
+        worst["cop"] = min(worst["cop"], m)
+        if m < self.limits.cop_margin_m:
+            return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
+                                      f"at the goal under {self.o.target_force_n:.0f} N")
+        return None
