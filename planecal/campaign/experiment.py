@@ -63,7 +63,7 @@ def largest_gain(info, pool_idx: np.ndarray) -> Chooser:
 
 def play_planned(robot, pool: Pool, planned: dict[str, list[int]], wanted: dict[str, int],
                  choosers: dict[str, Chooser], work: WorkDir, seed: int, key: str,
-                 max_attempts_factor: float = 3.0, contact_options=None,
+                 max_attempts_factor: float = 3.0, contact_options=None, motion_limits=None,
                  progress: Callable[[str], None] | None = None) -> list[dict]:
     """Play each chain's planned candidates, then replacements, until ``wanted[side]``
     contacts succeed.
@@ -72,7 +72,8 @@ def play_planned(robot, pool: Pool, planned: dict[str, list[int]], wanted: dict[
     could all run at once); each failure (unreachable approach, torque or joint limit,
     collision...) is then made up by the candidate ``choosers[side]`` picks from what has
     succeeded so far, one at a time, up to ``max_attempts_factor`` times the wanted number of
-    attempts. Returns every attempt's summary (reused when resumed).
+    attempts. Each contact plays the motion the pool certified (``motion_limits``: the pool's,
+    `CandidatesConfig.motion_limits`). Returns every attempt's summary (reused when resumed).
     """
     from planecal import sim
 
@@ -88,7 +89,8 @@ def play_planned(robot, pool: Pool, planned: dict[str, list[int]], wanted: dict[
             if rec is None:
                 stand_seeded(robot, contact_seed(seed, side, row))
                 t0 = time.perf_counter()
-                res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options)
+                res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options,
+                                       motion_limits)
                 rec = {"key": key, "side": side, "row": int(row), "rank": len(tried),
                        "replacement": replacing, "wall_s": time.perf_counter() - t0,
                        **res.to_json_dict()}

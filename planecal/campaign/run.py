@@ -185,7 +185,8 @@ class Campaign:
         tick = self.progress("contacts", sum(wanted.values()))
         contacts = play_planned(robot, pool, planned, wanted, self.choosers(selection),
                                 self.work, self.seed, self.keys["contact"],
-                                contact_options=self.contact_options, progress=tick)
+                                contact_options=self.contact_options,
+                                motion_limits=self.sc.candidates.motion_limits(), progress=tick)
         return ExperimentResult(summarise(contacts),
                                 [ContactAttempt(c["side"], int(c["row"]), bool(c["success"]),
                                                 c["reason"]) for c in contacts])
