@@ -27,9 +27,13 @@ class CandidatesConfig:
         per_chain: candidates wanted per chain (the paper: 1500).
         chains: chains to generate ("left", "right").
         target_grid: (n_x, n_y) table targets per chain (the paper: 18 per chain).
-        target_margin_m: distance [m] kept between targets and the table's front/back edges.
+        target_margin_m: distance [m] kept between targets and the table's front/back edges
+            (90 mm: the fingertips 55 mm from them; with the injected errors the true hand
+            lands tens of mm off the plan, and 16 of 813 played contacts whose fingertips were
+            planned 25-50 mm from an edge rested one on it and were declared 3-point).
         target_lateral_m: lateral range [m] of a chain's targets in the plane frame, positive
-            towards the chain's own side (mirrored for the right chain).
+            towards the chain's own side (mirrored for the right chain); 0.51 m keeps the
+            fingertips 55 mm from the 1.2 m table's side edge, as ``target_margin_m`` does.
         yaw_range_deg: allowed contact-frame yaw [deg] about the table normal; [-180, 180] is free.
         joint_margin_rad: distance [rad] kept from every joint limit.
         com_margin_m: distance [m] of the CoM projection inside the support polygon (45 mm:
@@ -55,9 +59,9 @@ class CandidatesConfig:
     per_chain: int = field(default=1500, metadata=within(1, 10**6))
     chains: tuple[str, ...] = CHAIN_NAMES
     target_grid: tuple[int, int] = field(default=(3, 6), metadata=within(1, 100))
-    target_margin_m: float = field(default=0.06, metadata=within(0.0, 1.0))
+    target_margin_m: float = field(default=0.09, metadata=within(0.0, 1.0))
     target_lateral_m: tuple[float, float] = field(
-        default=(-0.25, 0.54), metadata={**within(-2.0, 2.0), "ordered": True})
+        default=(-0.25, 0.51), metadata={**within(-2.0, 2.0), "ordered": True})
     yaw_range_deg: tuple[float, float] = field(
         default=(-180.0, 180.0), metadata={**within(-180.0, 180.0), "ordered": True})
     joint_margin_rad: float = field(default=0.05, metadata=within(0.0, 0.5))

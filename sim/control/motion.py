@@ -32,8 +32,11 @@ from planecal.sim.world.geometry import polygon_margin_m
 MAX_TORQUE_RATIO = 1.0
 """Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
 transfer posture may need (above it the servo saturates and the arm sags)."""
-PATH_TORQUE_RATIO = 0.95
-"""Largest torso or arm gravity torque (fraction of the effort limit) along a free motion."""
+PATH_TORQUE_RATIO = 1.0
+"""Largest gravity torque of the touching arm's joints (fraction of the effort limit) along the
+motion: a saturated arm sags onto the table. The torso is not bounded: far reaches hold it at
+100-150 % of its URDF effort (MuJoCo clamps the servo there), it sags by a few mrad, and they
+play (measured on 60 quick-pool candidates): the encoders see the sag."""
 TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 WAYPOINT_S = 0.05
@@ -247,15 +250,20 @@ class MotionPlanner:
     def plan(self, side: str, q_goal: np.ndarray, q_start: np.ndarray | None = None
              ) -> ContactMotion | MotionCheck:
         """The first certified route from ``q_start`` (default: the stance) to a contact at
-        ``q_goal``, or the last route's rejection."""
+        ``q_goal``, or why there is none (the checks every route shares fail, or the direct
+        route's first failure: what a straight motion would meet)."""
         side = get_chain(side).side
         q_start = self.standing_configuration() if q_start is None else q_start
-        q_transfer = self.transfer_posture(side, q_goal)
-        if isinstance(q_transfer, tuple):
-            return MotionCheck(False, *q_transfer)
         bad = [j for j in self.planning.out_of_limits(q_goal) if not j.startswith("gripper")]
         if bad:
             return MotionCheck(False, "motion_joint_limit", f"goal outside the limits of {bad}")
+        q_transfer = self.transfer_posture(side, q_goal)
+        if isinstance(q_transfer, tuple):
+            return MotionCheck(False, *q_transfer)
+        worst = {"cop": np.inf, "clear": np.inf, "torque": 0.0}
+        shared = self._descent_fault(side, q_transfer, q_goal, worst)
+        if shared:
+            return self._verdict(shared, "", worst)
         first = None
         with self.ik.admitting(q_goal):
             for route in ROUTES:
@@ -267,74 +275,86 @@ class MotionPlanner:
                     durations.append(free_duration(self.ik, self.o, prev, q, side, self.support,
                                                    data=self._data))
                     prev = q
-                check = self.certify(side, q_start, way, durations, q_goal, route)
+                w = dict(worst)
+                check = self._verdict(self._route_fault(side, q_start, way, durations, w),
+                                      route, w)
                 if check.ok:
                     return ContactMotion(side, q_goal.copy(), q_transfer, tuple(way),
                                          tuple(durations), check)
                 first = first or check
-        return first  # the direct route's reason: what a straight motion would meet
+        return first
+
+    @staticmethod
+    def _verdict(fault: tuple[str, str] | None, route: str, worst: dict) -> MotionCheck:
+        reason, detail = fault or ("ok", "motion certified")
+        return MotionCheck(fault is None, reason, detail, route, worst["cop"], worst["clear"],
+                           worst["torque"])
 
     def certify(self, side: str, q_start: np.ndarray, waypoints: list[np.ndarray],
                 durations_s: list[float], q_goal: np.ndarray, route: str = "") -> MotionCheck:
-        """Check the timed motion as it will be played (see the module docstring)."""
-        model = self.planning.model
+        """Check a timed motion as it will be played (see the module docstring)."""
         worst = {"cop": np.inf, "clear": np.inf, "torque": 0.0}
+        fault = self._descent_fault(side, waypoints[-1], q_goal, worst) or \
+            self._route_fault(side, q_start, waypoints, durations_s, worst)
+        return self._verdict(fault, route, worst)
 
-        def fail(reason: str, detail: str) -> MotionCheck:
-            return MotionCheck(False, reason, detail, route, worst["cop"], worst["clear"],
-                               worst["torque"])
+    def _descent_fault(self, side: str, q_transfer: np.ndarray, q_goal: np.ndarray,
+                       worst: dict) -> tuple[str, str] | None:
+        """What every route shares: the goal's centre of pressure under the contact force, the
+        transfer and the descent postures (limits, torques, then clearances, fingertips on
+        the table allowed)."""
+        fault = self._goal_cop_fault(q_goal, side, worst)
+        if fault:
+            return fault
+        model = self.planning.model
+        descent = [self.ik.project(pin.interpolate(model, q_transfer, q_goal, s), iterations=3)
+                   for s in np.linspace(0.0, 1.0, DESCENT_SAMPLES + 1)]
+        return self._postures_fault(descent, side, side, worst)
 
-        prev = q_start
+    def _route_fault(self, side: str, q_start: np.ndarray, waypoints: list[np.ndarray],
+                     durations_s: list[float], worst: dict) -> tuple[str, str] | None:
+        """The free motion's timed samples: limits and torques, the centre of pressure with
+        inertia, then (the dearest) clearances with every table pair."""
+        model = self.planning.model
+        prev, samples = q_start, []
         for q_to, T in zip(waypoints, durations_s):
             times, way = joint_segment(self.ik, prev, q_to, T)
-            samples = [way[0]] + [pin.interpolate(model, way[k], way[k + 1],
-                                                  (i + 1) / CHECK_PER_WAYPOINT)
-                                  for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
-            for q in samples:
-                why = self._posture_fault(q, side, None, worst)
-                if why:
-                    return fail(*why)
             # the inertia from the waypoints: the servos smooth the linear pieces between them
-            why = self._cop_fault(way, times[1] - times[0], worst)
-            if why:
-                return fail(*why)
+            fault = self._cop_fault(way, times[1] - times[0], worst)
+            if fault:
+                return fault
+            samples += [pin.interpolate(model, way[k], way[k + 1], (i + 1) / CHECK_PER_WAYPOINT)
+                        for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
             prev = q_to
-        for s in np.linspace(0.0, 1.0, DESCENT_SAMPLES + 1)[1:]:
-            q = self.ik.project(pin.interpolate(model, prev, q_goal, s), iterations=3)
-            why = self._posture_fault(q, side, side, worst)
-            if why:
-                return fail(*why)
-        why = self._goal_cop_fault(q_goal, side, worst)
-        if why:
-            return fail(*why)
-        return MotionCheck(True, "ok", "motion certified", route, worst["cop"], worst["clear"],
-                           worst["torque"])
+        return self._postures_fault(samples, side, None, worst)
 
-    def _posture_fault(self, q: np.ndarray, side: str, touching: str | None,
-                       worst: dict) -> tuple[str, str] | None:
+    def _postures_fault(self, postures: list[np.ndarray], side: str, touching: str | None,
+                        worst: dict) -> tuple[str, str] | None:
+        """Limits and torques of every posture first, then their clearances."""
         r = self.planning
-        bad = [j for j in r.out_of_limits(q) if not j.startswith("gripper")]
-        if bad:
-            return "motion_joint_limit", f"the path leaves the limits of {bad}"
-        tau = pin.computeGeneralizedGravity(r.model, self._data, q)
-        idx = [r.idx_v(j) for j in r.joint_names
-               if j.startswith(("torso_", f"arm_{side}_"))]
-        ratios = np.abs(tau[idx] / self._effort[idx])
-        ratio = float(ratios.max())
-        worst["torque"] = max(worst["torque"], ratio)
-        if ratio > PATH_TORQUE_RATIO:
-            j = [n for n in r.joint_names if n.startswith(("torso_", f"arm_{side}_"))]
-            return "motion_torque", (f"{j[int(np.argmax(ratios))]} at {100 * ratio:.0f} % of "
-                                     f"its effort limit on the path")
+        names = [j for j in r.joint_names if j.startswith(f"arm_{side}_")]
+        idx = [r.idx_v(j) for j in names]
+        for q in postures:
+            bad = [j for j in r.out_of_limits(q) if not j.startswith("gripper")]
+            if bad:
+                return "motion_joint_limit", f"the path leaves the limits of {bad}"
+            tau = pin.computeGeneralizedGravity(r.model, self._data, q)
+            ratios = np.abs(tau[idx] / self._effort[idx])
+            worst["torque"] = max(worst["torque"], float(ratios.max()))
+            k = int(np.argmax(ratios))
+            if ratios[k] > PATH_TORQUE_RATIO:
+                return "motion_torque", (f"{names[k]} at {100 * ratios[k]:.0f} % of its effort "
+                                         f"limit on the path")
         cap = max(CLEARANCE_CAP_M, self.limits.clearance_m)
-        c = self.collision.clearance(q, touching, cap_m=cap)
-        worst["clear"] = min(worst["clear"], c.min_m)
-        if c.self_m < self.limits.clearance_m:
-            return "motion_collision", (f"{c.self_pair[0]} and {c.self_pair[1]} "
-                                        f"{1e3 * c.self_m:.1f} mm apart on the path")
-        if c.table_m < self.limits.clearance_m:
-            return "motion_collision", (f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from "
-                                        f"the table on the path")
+        for q in postures:
+            c = self.collision.clearance(q, touching, cap_m=cap)
+            worst["clear"] = min(worst["clear"], c.min_m)
+            if c.self_m < self.limits.clearance_m:
+                return "motion_collision", (f"{c.self_pair[0]} and {c.self_pair[1]} "
+                                            f"{1e3 * c.self_m:.1f} mm apart on the path")
+            if c.table_m < self.limits.clearance_m:
+                return "motion_collision", (f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from "
+                                            f"the table on the path")
         return None
 
     def _cop_fault(self, samples: list[np.ndarray], dt: float, worst: dict
