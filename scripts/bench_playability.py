@@ -2,14 +2,18 @@
 
 Builds (or reads from the cache) a pool with ``planecal candidates``' generator, then, for N
 seeded pool rows per chain, each from ``robot.stand()`` on the true robot (default injected
-errors, seed 0): ``planecal.sim.play_contact`` (a true 3-point contact?) and
-``planecal.sim.hold_posture``
-(position control to the nominal goal, table collision off). Prints, with the machine: success
-rates, failure reasons, the drift of the recorded posture from the planned goal, and wall
-seconds per contact (shared 2-core machine: timings are noisy).
+errors, seed 0): ``planecal.sim.play_contact`` with the pool's motion limits (a true 3-point
+contact?) and ``planecal.sim.hold_posture`` through the certified route (position control to
+the nominal goal, table collision off). ``--before`` builds the pool as it was before motions
+were certified (final posture only, CoM margin 30 mm, targets 60 mm from the table's front and
+back edges and 0.54 m across): its rows that have no certified motion count as not played
+(``motion_*``). Prints, with the machine: success rates, failure reasons, the drift of the
+recorded posture from the planned goal, and wall seconds per contact (shared 2-core machine:
+timings are noisy).
 
     .venv/bin/python scripts/bench_playability.py --pool quick --per-chain 60
-    .venv/bin/python scripts/bench_playability.py --pool default300 --per-chain 40 --workers 2
+    .venv/bin/python scripts/bench_playability.py --pool paper --per-chain 40 --workers 2
+    .venv/bin/python scripts/bench_playability.py --pool paper --per-chain 40 --before
 """
 
 from __future__ import annotations
@@ -38,8 +42,13 @@ from planecal.sim.candidates import CandidatesConfig, build_pool  # noqa: E402
 POOLS = {
     "quick": lambda: load_scenario(_HERE.parent / "scenarios" / "quick.toml").candidates,
     "default300": lambda: CandidatesConfig(per_chain=300, seed=0),
+    "paper": lambda: load_scenario(_HERE.parent / "scenarios" / "paper.toml").candidates,
 }
-"""Pool configurations: the quick scenario's (60 per chain), and the default keys at 300."""
+"""Pool configurations: the quick scenario's (60 per chain), the default keys at 300, the
+paper's (1500 per chain)."""
+BEFORE = {"motion_check": False, "com_margin_m": 0.03, "target_margin_m": 0.06,
+          "target_lateral_m": (-0.25, 0.54)}
+"""The pool settings before contact motions were certified."""
 
 
 def pick_rows(pool: Pool, side: str, n: int, seed: int) -> list[int]:
@@ -52,16 +61,17 @@ def pick_rows(pool: Pool, side: str, n: int, seed: int) -> list[int]:
 
 
 _ROBOT = None
-BALANCE_ARM = True
+BALANCE_ARM = False
 _POOL: Pool | None = None
+_LIMITS = None
 
 
-def _init(error_seed: int, pool: Pool) -> None:
-    global _ROBOT, _POOL
+def _init(error_seed: int, pool: Pool, limits) -> None:
+    global _ROBOT, _POOL, _LIMITS
     from planecal import sim
 
     _ROBOT = sim.SimRobot(sim.build_scene(GeometricErrors.sample(error_seed)))
-    _POOL = pool
+    _POOL, _LIMITS = pool, limits
 
 
 def _goal(pool: Pool, row: int) -> np.ndarray:
@@ -79,7 +89,7 @@ def play_row(job) -> dict:
     rb.stand()
     rb.scene.rng = np.random.default_rng([row, 7])
     t0 = time.perf_counter()
-    res = sim.play_contact(rb, side, goal)
+    res = sim.play_contact(rb, side, goal, None, _LIMITS)
     wall = time.perf_counter() - t0
     out = {"side": side, "row": row, "reason": res.reason, "detail": res.detail,
            "wall_s": wall, "sim_s": res.sim_time_s,
@@ -92,7 +102,10 @@ def play_row(job) -> dict:
     if do_hold:
         rb.stand()
         t0 = time.perf_counter()
-        held = sim.hold_posture(rb, goal, balance_arm=BALANCE_ARM)
+        plan = sim.motion_planner(rb, sim.ContactOptions(), _LIMITS).plan(side, goal)
+        via = tuple(zip(plan.waypoints, plan.durations_s)) \
+            if isinstance(plan, sim.ContactMotion) else ()
+        held = sim.hold_posture(rb, goal, balance_arm=BALANCE_ARM, via=via)
         out |= {"hold": held.reason, "hold_detail": held.detail,
                 "hold_wall_s": time.perf_counter() - t0}
     return out
@@ -133,24 +146,35 @@ def main() -> int:
     p.add_argument("--out", type=Path, default=Path("runs/playability"),
                    help="pool folder and results JSON")
     p.add_argument("--verbose", action="store_true", help="print every failure")
+    p.add_argument("--before", action="store_true",
+                   help="the pool as built before motions were certified (see the docstring)")
+    p.add_argument("--pool-per-chain", type=int, default=None,
+                   help="candidates per chain in the pool (default: the configuration's)")
     args = p.parse_args()
     print(machine_line() + " (shared machine: timings are noisy)")
     cfg = POOLS[args.pool]()
-    pool, stats = build_pool(cfg, args.out / f"pool_{args.pool}", progress=True)
+    if args.before:
+        cfg = dataclasses.replace(cfg, **BEFORE)
+    if args.pool_per_chain:
+        cfg = dataclasses.replace(cfg, per_chain=args.pool_per_chain)
+    label = args.pool + ("_before" if args.before else "")
+    limits = POOLS[args.pool]().motion_limits()  # what the experiment plays with either way
+    pool, stats = build_pool(cfg, args.out / f"pool_{label}", progress=True)
     print(f"pool {args.pool}: {len(pool)} candidates (cache {stats['cache']}), rejected "
           f"{ {k: v for k, v in stats['rejected'].items() if v} }")
     jobs = [(s, r, not args.no_hold) for s in args.chains
             for r in pick_rows(pool, s, args.per_chain, args.seed)]
     t0 = time.perf_counter()
     if args.workers > 1:
-        with mp.get_context("fork").Pool(args.workers, _init, (args.error_seed, pool)) as workers:
+        with mp.get_context("fork").Pool(args.workers, _init,
+                                         (args.error_seed, pool, limits)) as workers:
             results = list(workers.imap(play_row, jobs))
     else:
-        _init(args.error_seed, pool)
+        _init(args.error_seed, pool, limits)
         results = [play_row(j) for j in jobs]
     wall = time.perf_counter() - t0
-    report = {"machine": machine_line(), "pool": args.pool, "config": dataclasses.asdict(cfg),
-              "wall_s": wall, "workers": args.workers,
+    report = {"machine": machine_line(), "pool": label, "pool_stats": stats,
+              "config": dataclasses.asdict(cfg), "wall_s": wall, "workers": args.workers,
               "per_chain": {s: summarise([r for r in results if r["side"] == s])
                             for s in args.chains},
               "all": summarise(results), "results": results}
@@ -168,7 +192,7 @@ def main() -> int:
                       f"{r.get('hold')} ({r.get('hold_detail')})")
     print(f"total wall {wall:.0f} s on {args.workers} worker(s)")
     args.out.mkdir(parents=True, exist_ok=True)
-    path = args.out / f"playability_{args.pool}.json"
+    path = args.out / f"playability_{label}.json"
     path.write_text(json.dumps(report, indent=1, default=float) + "\n")
     print(f"results: {path}")
     return 0

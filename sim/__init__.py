@@ -20,9 +20,16 @@ from planecal.sim.control.contact_result import (
 from planecal.sim.control.episode import Episode
 from planecal.sim.control.free_motion import FreeMotionEpisode
 from planecal.sim.control.hold import PoseMeasurement, hold_posture
+from planecal.sim.control.motion import (
+    ContactMotion,
+    MotionCheck,
+    MotionLimits,
+    MotionPlanner,
+)
 from planecal.sim.control.play import (
     TableTarget,
     goal_configuration,
+    motion_planner,
     plan_goal,
     play_contact,
     play_target,
@@ -60,6 +67,7 @@ __all__ = [
     "REASONS",
     "TALOS_HIP_FLEX_STIFFNESS_NM_PER_RAD",
     "ContactEpisode",
+    "ContactMotion",
     "ContactOptions",
     "ContactResult",
     "ContactSummary",
@@ -70,6 +78,9 @@ __all__ = [
     "HandPayload",
     "IKOptions",
     "IKSolution",
+    "MotionCheck",
+    "MotionLimits",
+    "MotionPlanner",
     "PlanningModel",
     "PoseMeasurement",
     "Scene",
@@ -91,6 +102,7 @@ __all__ = [
     "hip_flex_joint_name",
     "hold_posture",
     "lowest_point_m",
+    "motion_planner",
     "normal_distance_m",
     "plan_goal",
     "play_contact",

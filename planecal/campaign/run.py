@@ -232,7 +232,8 @@ class Campaign:
         n = self.sc.validation.postures_per_chain
         tick = self.progress("validation", int(MAX_ATTEMPTS_FACTOR * n) * len(rows))  # at most
         touch = touch_validation(robot, pool, rows, models, self.work, self.seed,
-                                 self.keys["validation"], wanted=n, progress=tick)
+                                 self.keys["validation"], wanted=n, progress=tick,
+                                 motion_limits=self.sc.candidates.motion_limits())
         pose6d = pose6d_validation(build_model(self.bench), models,
                                    self.sc.validation.pose6d_postures, self.seed + 5)
         return ValidationResult(touch, pose6d)

@@ -48,7 +48,8 @@ corrections stalled or diverged: a joint at its limit, the arm against the body)
 track to 0.1-0.4 mrad; 1 mrad is about 1 mm at the hand."""
 
 
-def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.ndarray):
+def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.ndarray,
+                  via: tuple = ()):
     """Hold the posture planned for ``theta`` until the chain's encoders read the plan.
 
     The soles are fixed and the true legs do not close where the planning model's do: held as
@@ -56,7 +57,8 @@ def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.nd
     millirad (millimetres at the hand). So, as a joint PID's integrator and the stance
     controller of a real robot would: after each hold the controller takes the other sole's
     target from the encoders (`SimRobot.track_closure`), re-plans, and adds the chain joints'
-    remaining tracking error to their commands, until the encoders read the plan.
+    remaining tracking error to their commands, until the encoders read the plan. The first
+    hold goes through ``via`` (the certified motion's waypoints and durations).
 
     Returns:
         (the best-tracking PoseMeasurement, or a failed one, or None when planning failed;
@@ -73,7 +75,8 @@ def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.nd
         q_cmd = q.copy()
         for n, c in zip(names, correction):
             q_cmd[robot.planning.idx_q(n)] += c
-        m = sim.hold_posture(robot, q_cmd, table_collision=False)
+        m = sim.hold_posture(robot, q_cmd, table_collision=False,
+                             via=via if holds == 1 else ())  # the first comes from the stance
         if not m.ok:
             return (best[0] or m), m.detail, holds, best[1]
         e = robot.planning.chain_vector(q, side) - m.q_chain[side]

@@ -39,13 +39,15 @@ MAX_ATTEMPTS_FACTOR = 4.0
 def touch_validation(robot, pool, rows: dict[str, list[int]],
                      models: dict[str, GeometricErrors], work: WorkDir, seed: int, key: str,
                      wanted: int, max_attempts_factor: float = MAX_ATTEMPTS_FACTOR,
-                     progress: Callable[[str], None] | None = None) -> dict:
+                     progress: Callable[[str], None] | None = None,
+                     motion_limits=None) -> dict:
     """Plan and hold validation postures with each model; true z, roll, pitch errors.
 
     Each chain goes down its (seeded, unseen) rows until ``wanted`` postures were held with
     all three models, or ``max_attempts_factor * wanted`` were tried: a posture the robot
     cannot hold (balance, self-collision) is replaced by the next, as an experimenter would;
-    every attempt is recorded and counted in ``failed``.
+    every attempt is recorded and counted in ``failed``. Each hold reaches its posture through
+    the waypoints of the pool row's certified contact motion (``motion_limits``: the pool's).
 
     Planning "with a model" means: a whole-body posture (nominal whole-body IK: legs, balance,
     both soles) whose contact frame the model's chain (sole -> contact, with its own table
@@ -74,9 +76,11 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
             rec = stored(work, rel, key)
             if rec is None:
                 rec = {"key": key, "side": side, "row": int(row)}
+                q_row = goal_of(robot, pool, row)
+                via = certified_route(robot, side, q_row, motion_limits)
                 for label, errors in models.items():
-                    rec[label] = _hold(robot, chains.chains[side], side,
-                                       goal_of(robot, pool, row), label, errors, seed, row)
+                    rec[label] = _hold(robot, chains.chains[side], side, q_row, label, errors,
+                                       seed, row, via)
                 work.write_json(rel, rec)
             records.append(rec)
             held += all(rec[label]["ok"] for label in models)
@@ -94,10 +98,21 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
     return out
 
 
-def _hold(robot, chain_model, side, q_nom, label, errors, seed, row) -> dict:
+def certified_route(robot, side: str, q_goal: np.ndarray, limits) -> tuple:
+    """(posture, duration) waypoints of the contact motion to ``q_goal`` the pool certified,
+    the transfer posture last (empty when there is none: the hold then goes straight)."""
+    from planecal import sim
+
+    plan = sim.motion_planner(robot, sim.ContactOptions(), limits).plan(side, q_goal)
+    if not isinstance(plan, sim.ContactMotion):
+        return ()
+    return tuple(zip(plan.waypoints, plan.durations_s))
+
+
+def _hold(robot, chain_model, side, q_nom, label, errors, seed, row, via=()) -> dict:
     stand_seeded(robot, contact_seed(seed + 1, side, row))
     m, detail, holds, err = hold_tracking(robot, chain_model, side, q_nom,
-                                          errors.chain_theta(side))
+                                          errors.chain_theta(side), via)
     if m is None:
         return {"ok": False, "reason": "unreachable", "detail": detail}
     if not m.ok:

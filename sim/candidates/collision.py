@@ -56,6 +56,10 @@ class Clearance(NamedTuple):
     """Smallest distance between the table and the robot, the contacting fingertips excluded."""
     self_pair: tuple[str, str]
     table_pair: tuple[str, str]
+    hand_table_m: float = np.inf
+    """Smallest distance between the table and either hand (fingertips, gripper, wrist), when
+    asked for (`CollisionScene.clearance`'s ``hand_cap_m``)."""
+    hand_table_pair: tuple[str, str] = ("", "")
 
     @property
     def min_m(self) -> float:
@@ -158,6 +162,11 @@ class CollisionScene:
         self._table_pairs = {side: np.array([k for k in range(self._n_self, len(pairs))
                                              if k not in allowed[side]]) for side in allowed}
         self._table_pairs[None] = np.arange(self._n_self, len(pairs))  # free hands: all pairs
+        hands = tuple(p for s in ("left", "right") for p in hand_prefixes(s)) + \
+            tuple(f"{s}_bench_finger_" for s in ("left", "right"))
+        self._hand_table_pairs = np.array([k for k in range(self._n_self, len(pairs))
+                                           if self._names[pairs[k, 0]].startswith(hands)
+                                           or self._names[pairs[k, 1]].startswith(hands)])
         self._self_pairs = np.arange(self._n_self)
         self._gd = pin.GeometryData(self.geom)
         request = self._gd.distanceRequests[0]
@@ -236,11 +245,12 @@ class CollisionScene:
         return self._n_self, len(self.geom.collisionPairs) - self._n_self
 
     def clearance(self, q_free_flyer: np.ndarray, contact_side: str | None,
-                  cap_m: float = np.inf) -> Clearance:
+                  cap_m: float = np.inf, hand_cap_m: float | None = None) -> Clearance:
         """Smallest self and table distances [m] at a free-flyer configuration; the fingertips
         of ``contact_side`` may touch the table (None: no hand is touching, every pair counts).
         Distances are exact below ``cap_m`` and read ``cap_m`` above it (a cheap threshold
-        test: far pairs are never computed)."""
+        test: far pairs are never computed). With ``hand_cap_m``, the hands' distance to the
+        table too (exact below that cap; only meaningful when no hand touches)."""
         side = None if contact_side is None else get_chain(contact_side).side
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self._gd,
                                      np.asarray(q_free_flyer, dtype=float))
@@ -251,7 +261,11 @@ class CollisionScene:
                  - r[self._first] - r[self._second])
         self_m, k_self = self._smallest(self._self_pairs, bound, cap_m)
         table_m, k_table = self._smallest(self._table_pairs[side], bound, cap_m)
-        return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table))
+        if hand_cap_m is None:
+            return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table))
+        hand_m, k_hand = self._smallest(self._hand_table_pairs, bound, hand_cap_m)
+        return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table), hand_m,
+                         self._pair(k_hand))
 
     def _pair(self, k: int) -> tuple[str, str]:
         if k < 0:

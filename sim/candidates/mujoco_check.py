@@ -91,8 +91,9 @@ class MujocoCheck:
         return float(lo), float(hi)
 
     def read(self, joint_names, q: np.ndarray, base_pose: np.ndarray,
-             contact_side: str) -> PostureReading:
-        """Forward kinematics and collisions at one posture (base pose xyz + quaternion xyzw)."""
+             contact_side: str | None) -> PostureReading:
+        """Forward kinematics and collisions at one posture (base pose xyz + quaternion xyzw);
+        the fingertips of ``contact_side`` may touch the table (None: no hand may)."""
         m, d = self.model, self.data
         d.qpos[:3] = base_pose[:3]
         d.qpos[3:7] = np.r_[base_pose[6], base_pose[3:6]]  # xyzw -> MuJoCo wxyz
@@ -108,13 +109,13 @@ class MujocoCheck:
         best, pair = np.inf, ("", "")
         for c in d.contact[:d.ncon]:
             g = {int(c.geom1), int(c.geom2)}
-            if self._table in g and g & self._fingers[contact_side]:
+            if contact_side is not None and self._table in g and g & self._fingers[contact_side]:
                 continue  # the touching fingertips
             if c.dist < best:
                 best = float(c.dist)
                 pair = tuple(_geom_label(m, i) for i in (c.geom1, c.geom2))
         return PostureReading(soles, d.subtree_com[self._root][:2].copy(), best, pair,
-                              self._arm_torque_ratio(contact_side))
+                              self._arm_torque_ratio(contact_side) if contact_side else np.nan)
 
     def _arm_torque_ratio(self, side: str) -> float:
         m, d = self.model, self.data

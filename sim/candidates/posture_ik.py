@@ -12,10 +12,13 @@ Constraints:
   table in position control, without contact, so the posture must balance on the feet alone; the
   admittance push that follows (tens of newtons against the model's 885 N weight) moves the feet's
   centre of pressure by about F d / (M g) (~1.1 cm for 20 N at 0.5 m), which the margin covers;
-- the touching arm's static gravity torques within ``max_torque_ratio`` of their URDF effort
-  limits (7 two-sided rows; gravity in ``base_link`` follows the base orientation): the simulated
-  controller refuses postures beyond the limits, and as a check after the IK the bound rejected
-  the far targets' postures often enough to leave them short of their quota;
+- the torso's and the touching arm's static gravity torques within ``max_torque_ratio`` of their
+  URDF effort limits (9 two-sided rows; gravity in ``base_link`` follows the base orientation):
+  the simulated controller refuses arm postures beyond the limits, and as a check after the IK
+  the bound rejected the far targets' postures often enough to leave them short of their quota;
+  a torso beyond its limit sags under MuJoCo's clamped servo and drops the hand onto the table
+  (all 13 contacts of 110 that hit the table at over 100 N in a quick campaign needed 101-125 %
+  of the torso's effort at their transfer or goal posture);
 - joint limits shrunk by a margin (variable bounds).
 
 Cost: squared distance of the joints to a uniform random in-limit draw, which is also the initial
@@ -37,6 +40,7 @@ import pinocchio as pin
 
 from planecal.errors import PlanecalError
 from planecal.models import Bench, get_chain, load_pinocchio_model
+from planecal.models.chains import TORSO_JOINTS
 from planecal.models.lie import ca_so3_exp
 from planecal.models.statics import arm_joint_names
 from planecal.paths import cache_root
@@ -139,7 +143,8 @@ class PostureIK:
         if not s.yaw_is_free:
             c, h = 0.5 * (s.yaw_range_rad[0] + s.yaw_range_rad[1]), 0.5 * np.ptp(s.yaw_range_rad)
             g_in.append(np.cos(h) - (R_pc[0, 0] * np.cos(c) + R_pc[1, 0] * np.sin(c)))
-        arm = arm_joint_names(ch.side) if np.isfinite(s.max_torque_ratio) else ()
+        arm = (*TORSO_JOINTS, *arm_joint_names(ch.side)) if np.isfinite(s.max_torque_ratio) \
+            else ()
         g_base = R_wb.T @ ca.DM(self.kin.model.gravity.linear)
         g_tau = (self.kin.gravity_torque(q, arm, g_base, joints)
                  / ca.DM(self.kin.effort_limits(arm)) if arm else ca.SX(0, 1))

@@ -71,7 +71,8 @@ the encoder noise and resolution when they are set)."""
 
 def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
                  options: ContactOptions | None = None, side: str | None = None,
-                 balance_arm: bool = False) -> PoseMeasurement:
+                 balance_arm: bool = False,
+                 via: tuple[tuple[np.ndarray, float], ...] = ()) -> PoseMeasurement:
     """Move to ``goal`` under position control (min-jerk, soles held), settle, and measure.
 
     The goal is first re-stood on the controller's stance
@@ -88,6 +89,9 @@ def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
         side: the chain whose joints are kept (default: the hand nearest the table plane).
         balance_arm: move the free arm so that the true CoM comes back to the planned one
             (`planecal.sim.robot.stance.counterweight`; it can swing that arm into the body).
+        via: (posture, duration [s]) pairs to go through first: a certified contact motion's
+            waypoints (`planecal.sim.control.motion.ContactMotion`), so that the robot reaches
+            a pool posture the way the pool certified.
     """
     o = options or ContactOptions()
     q = goal_configuration(robot, goal)
@@ -113,6 +117,8 @@ def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
     admitted = robot.ik.admitting(q)  # the posture may lie outside the IK's comfort bounds
     admitted.__enter__()
     try:
+        for q_via, duration in via:
+            episode.joint_move(q_via, duration)
         episode.joint_move(q)
         q_hold = robot.q_ref.copy()  # the motion's last reference: no jump at the switch
         _settle(episode, q_hold, o)

@@ -32,11 +32,11 @@ from planecal.sim.world.geometry import polygon_margin_m
 MAX_TORQUE_RATIO = 1.0
 """Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
 transfer posture may need (above it the servo saturates and the arm sags)."""
-PATH_TORQUE_RATIO = 1.0
-"""Largest gravity torque of the touching arm's joints (fraction of the effort limit) along the
-motion: a saturated arm sags onto the table. The torso is not bounded: far reaches hold it at
-100-150 % of its URDF effort (MuJoCo clamps the servo there), it sags by a few mrad, and they
-play (measured on 60 quick-pool candidates): the encoders see the sag."""
+PATH_TORQUE_RATIO = 0.95
+"""Largest gravity torque of the torso's and the touching arm's joints (fraction of the effort
+limit) along the motion: MuJoCo clamps the servo at the limit, and a saturated torso or arm
+sags onto the table (every transfer pose over 100 % for the torso hit the table at 100-370 N in
+a quick campaign; the played ones held 43-98 %)."""
 TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 WAYPOINT_S = 0.05
@@ -69,10 +69,15 @@ class MotionLimits:
             support polygon all along, the contact force at the goal included: it has to hold
             the true robot's CoM offset (~10-15 mm with the default injected errors) and the
             sway of the servoed body (~+-8 mm), measured on 890 played contacts.
+        hand_table_clearance_m: distance [m] both hands keep from the table during the free
+            motion (until the descent): the true hand is tens of mm off the nominal one with
+            the default injected errors (up to ~70 mm in height), and a hand swept 5 mm over
+            the table top hit it at 100-370 N in 13 of 110 contacts of a quick campaign.
     """
 
     clearance_m: float = 0.005
     cop_margin_m: float = 0.035
+    hand_table_clearance_m: float = 0.07
 
 
 @dataclass(frozen=True)
@@ -313,26 +318,36 @@ class MotionPlanner:
 
     def _route_fault(self, side: str, q_start: np.ndarray, waypoints: list[np.ndarray],
                      durations_s: list[float], worst: dict) -> tuple[str, str] | None:
-        """The free motion's timed samples: limits and torques, the centre of pressure with
-        inertia, then (the dearest) clearances with every table pair."""
-        model = self.planning.model
-        prev, samples = q_start, []
+        """The free motion's timed samples: the centre of pressure with inertia, limits and
+        torques, then (the dearest) clearances with every table pair."""
+        prev = q_start
         for q_to, T in zip(waypoints, durations_s):
             times, way = joint_segment(self.ik, prev, q_to, T)
             # the inertia from the waypoints: the servos smooth the linear pieces between them
             fault = self._cop_fault(way, times[1] - times[0], worst)
             if fault:
                 return fault
+            prev = q_to
+        samples = self.free_samples(q_start, waypoints, durations_s)
+        return self._postures_fault(samples, side, None, worst)
+
+    def free_samples(self, q_start: np.ndarray, waypoints, durations_s) -> list[np.ndarray]:
+        """The postures the free motion's check visits: the played reference (sole-projected
+        waypoints, linear between them) every ``WAYPOINT_S / CHECK_PER_WAYPOINT``."""
+        model = self.planning.model
+        prev, samples = q_start, [q_start]
+        for q_to, T in zip(waypoints, durations_s):
+            _, way = joint_segment(self.ik, prev, q_to, T)
             samples += [pin.interpolate(model, way[k], way[k + 1], (i + 1) / CHECK_PER_WAYPOINT)
                         for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
             prev = q_to
-        return self._postures_fault(samples, side, None, worst)
+        return samples
 
     def _postures_fault(self, postures: list[np.ndarray], side: str, touching: str | None,
                         worst: dict) -> tuple[str, str] | None:
         """Limits and torques of every posture first, then their clearances."""
         r = self.planning
-        names = [j for j in r.joint_names if j.startswith(f"arm_{side}_")]
+        names = [j for j in r.joint_names if j.startswith(("torso_", f"arm_{side}_"))]
         idx = [r.idx_v(j) for j in names]
         for q in postures:
             bad = [j for j in r.out_of_limits(q) if not j.startswith("gripper")]
@@ -346,9 +361,15 @@ class MotionPlanner:
                 return "motion_torque", (f"{names[k]} at {100 * ratios[k]:.0f} % of its effort "
                                          f"limit on the path")
         cap = max(CLEARANCE_CAP_M, self.limits.clearance_m)
+        hand_cap = None if touching else self.limits.hand_table_clearance_m
         for q in postures:
-            c = self.collision.clearance(q, touching, cap_m=cap)
+            c = self.collision.clearance(q, touching, cap_m=cap, hand_cap_m=hand_cap)
             worst["clear"] = min(worst["clear"], c.min_m)
+            if c.hand_table_m < self.limits.hand_table_clearance_m:
+                return "motion_collision", (f"{c.hand_table_pair[0]} "
+                                            f"{1e3 * c.hand_table_m:.0f} mm over the table "
+                                            f"in the free motion (< "
+                                            f"{1e3 * self.limits.hand_table_clearance_m:.0f})")
             if c.self_m < self.limits.clearance_m:
                 return "motion_collision", (f"{c.self_pair[0]} and {c.self_pair[1]} "
                                             f"{1e3 * c.self_m:.1f} mm apart on the path")
