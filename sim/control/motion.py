@@ -25,6 +25,7 @@ from planecal.models import get_chain
 from planecal.models.chains import TORSO_JOINTS, classify_joint
 from planecal.sim.control.zmp import cop_limited_duration, feet_wrenches, min_jerk, planned_path
 from planecal.sim.ik.planning_model import PlanningModel
+from planecal.sim.ik.types import IKOptions
 from planecal.sim.ik.whole_body_ik import WholeBodyIK
 from planecal.sim.options import ContactOptions
 from planecal.sim.world.geometry import polygon_margin_m
@@ -71,13 +72,18 @@ class MotionLimits:
             sway of the servoed body (~+-8 mm), measured on 890 played contacts.
         hand_table_clearance_m: distance [m] both hands keep from the table during the free
             motion (until the descent): the true hand is tens of mm off the nominal one with
-            the default injected errors (up to ~70 mm in height), and a hand swept 5 mm over
-            the table top hit it at 100-370 N in 13 of 110 contacts of a quick campaign.
+            the default injected errors (up to ~70 mm in height).
+
+        joint_margin_rad: distance [rad] every joint keeps from its limits all along, the goal
+            included: the true joints sit up to 1.5 deg (3 sigma) off the nominal ones, and a
+            transfer pose 14-22 mrad from the wrist's limits ran the true joint into its stop
+            (an impulse that threw the centre of pressure 100 mm in 24 ms).
     """
 
     clearance_m: float = 0.005
     cop_margin_m: float = 0.035
     hand_table_clearance_m: float = 0.07
+    joint_margin_rad: float = 0.03
 
 
 @dataclass(frozen=True)
@@ -187,9 +193,9 @@ class MotionPlanner:
                  limits: MotionLimits | None = None, support: np.ndarray | None = None):
         self.planning = planning
         self.o = options
-        self.ik = WholeBodyIK(planning)
         self.collision = collision
-        self.limits = limits or MotionLimits()
+        self.limits = limits = limits or MotionLimits()
+        self.ik = WholeBodyIK(planning, IKOptions(limit_margin_rad=limits.joint_margin_rad))
         if support is None:
             from planecal.sim.candidates.support import support_polygon
 
@@ -259,9 +265,12 @@ class MotionPlanner:
         route's first failure: what a straight motion would meet)."""
         side = get_chain(side).side
         q_start = self.standing_configuration() if q_start is None else q_start
-        bad = [j for j in self.planning.out_of_limits(q_goal) if not j.startswith("gripper")]
+        margin = self.limits.joint_margin_rad
+        bad = [j for j in self.planning.out_of_limits(q_goal, margin)
+               if not j.startswith("gripper")]
         if bad:
-            return MotionCheck(False, "motion_joint_limit", f"goal outside the limits of {bad}")
+            return MotionCheck(False, "motion_joint_limit",
+                               f"goal within {1e3 * margin:.0f} mrad of the limits of {bad}")
         q_transfer = self.transfer_posture(side, q_goal)
         if isinstance(q_transfer, tuple):
             return MotionCheck(False, *q_transfer)
@@ -349,10 +358,12 @@ class MotionPlanner:
         r = self.planning
         names = [j for j in r.joint_names if j.startswith(("torso_", f"arm_{side}_"))]
         idx = [r.idx_v(j) for j in names]
+        margin = self.limits.joint_margin_rad
         for q in postures:
-            bad = [j for j in r.out_of_limits(q) if not j.startswith("gripper")]
+            bad = [j for j in r.out_of_limits(q, margin) if not j.startswith("gripper")]
             if bad:
-                return "motion_joint_limit", f"the path leaves the limits of {bad}"
+                return "motion_joint_limit", (f"the path comes within {1e3 * margin:.0f} mrad of "
+                                              f"the limits of {bad}")
             tau = pin.computeGeneralizedGravity(r.model, self._data, q)
             ratios = np.abs(tau[idx] / self._effort[idx])
             worst["torque"] = max(worst["torque"], float(ratios.max()))

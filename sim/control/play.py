@@ -150,10 +150,22 @@ def motion_planner(robot: SimRobot, o: ContactOptions, limits: MotionLimits | No
 def play_target(robot: SimRobot, side: str, target: TableTarget,
                 options: ContactOptions | None = None,
                 limits: MotionLimits | None = None) -> ContactResult:
-    """Plan a goal on a table target with the planning model, then play it."""
-    sol = plan_goal(robot, side, target)
-    if not sol.converged:
-        return _failure(side, "unreachable", f"target ({target.x_m:.3f}, {target.y_m:.3f}) m: "
-                        f"planning error {1e3 * sol.position_error_m:.2f} mm, tilt "
-                        f"{np.degrees(sol.tilt_error_rad):.3f} deg")
-    return play_contact(robot, side, sol.q, options, limits)
+    """Plan a goal on a table target with the planning model, then play it: the first goal of
+    the yaw retries (`YAW_RETRIES_RAD`) whose contact motion is certified, as a pool candidate
+    would be; else the first goal's reason (nothing is played)."""
+    planner = motion_planner(robot, options or ContactOptions(), limits)
+    refused = None
+    for dyaw in YAW_RETRIES_RAD:
+        sol = plan_goal(robot, side, target._replace(yaw_rad=target.yaw_rad + dyaw))
+        if not sol.converged:
+            break  # plan_goal has tried the yaws from here on
+        with robot.ik.admitting(sol.q):
+            check = planner.plan(side, sol.q)
+        if isinstance(check, ContactMotion):
+            return play_contact(robot, side, sol.q, options, limits)
+        refused = refused or check
+    if refused is not None:
+        return _failure(side, refused.reason, refused.detail)
+    return _failure(side, "unreachable", f"target ({target.x_m:.3f}, {target.y_m:.3f}) m: "
+                    f"planning error {1e3 * sol.position_error_m:.2f} mm, tilt "
+                    f"{np.degrees(sol.tilt_error_rad):.3f} deg")

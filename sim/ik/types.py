@@ -28,7 +28,9 @@ class IKOptions:
         damping: constant damping on every velocity [1/rad^2].
         lm_damping: Levenberg-Marquardt damping, times the squared weighted task error.
         leg_damping: extra damping on leg joints and base [1/rad^2], so that the arm moves first.
-        limit_margin_rad: distance [rad] kept from every joint limit.
+        limit_margin_rad: distance [rad] kept from every joint limit (30 mrad: the true joints
+            sit up to 1.5 deg off the nominal ones, and a reference closer to a limit can run
+            the true joint into its stop).
         min_knee_rad: smallest knee flexion [rad]: a straight knee is a singular leg.
         min_elbow_rad: smallest elbow flexion [rad] (arm 4 at 0 is a straight, singular arm).
         hip_twist_rad: largest hip yaw and roll [rad] (legs 1 and 2): twisted or crossed
@@ -57,7 +59,7 @@ class IKOptions:
     damping: float = 1e-6
     lm_damping: float = 1.0
     leg_damping: float = 1e-2
-    limit_margin_rad: float = 0.01
+    limit_margin_rad: float = 0.03
     min_knee_rad: float = 0.2
     min_elbow_rad: float = 0.25
     hip_twist_rad: float = 0.15
