@@ -9,6 +9,7 @@ from planecal.sim import ContactMotion, ContactOptions, MotionLimits, MotionPlan
 from planecal.sim.candidates import CandidatesConfig, MujocoCheck, generate_pool
 from planecal.sim.candidates.collision import CollisionScene
 from planecal.sim.candidates.verify import CLEARANCE_TOLERANCE_M
+from planecal.sim.control.motion import free_duration
 from planecal.sim.world.geometry import polygon_margin_m
 
 TINY = CandidatesConfig(per_chain=4, chains=("left",), target_grid=(1, 2), probe_attempts=6)
@@ -60,7 +61,9 @@ def test_a_joint_motion_straight_onto_the_table_is_refused(certified):
     during the free motion: a collision, whatever the goal's own clearance."""
     _, _, planner, goals = certified
     stance = planner.standing_configuration()
-    check = planner.certify("left", stance, [goals[0]], [3.0], goals[0])
+    with planner.ik.admitting(goals[0]):
+        duration = free_duration(planner.ik, planner.o, stance, goals[0], "left", planner.support)
+        check = planner.certify("left", stance, [goals[0]], [duration], goals[0])
     assert not check.ok and check.reason == "motion_collision"
     assert "table" in check.detail
 

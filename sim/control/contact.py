@@ -11,6 +11,7 @@ Cartesian admittance references reach the joints through the whole-body IK.
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import mujoco
@@ -217,10 +218,15 @@ class ContactEpisode(FreeMotionEpisode):
         self._q_goal = q_goal = motion.q_goal
         recorded = (None, None, None)
         p_goal = self.robot.planning.contact_pose(q_goal, self.side)[:3, 3]
+        bounds = contextlib.ExitStack()
         try:
             self.phase = PHASES.index("free")
             for q_via, duration in zip(motion.waypoints, motion.durations_s):
                 self.joint_move(q_via, duration)
+            # the contact phases start where the certified motion ended, which may lie outside
+            # the IK's comfort bounds: admitted, or the first steps pull the body back in at
+            # full speed (a 3 mm per tick base jump threw the centre of pressure out of the feet)
+            bounds.enter_context(self.ik.admitting(self.robot.q_ref))
             self.settle_and_tare()
             self.phase = PHASES.index("descend")
             self.descend(p_goal)
@@ -241,6 +247,8 @@ class ContactEpisode(FreeMotionEpisode):
             reason, detail = a.reason, a.detail
         except np.linalg.LinAlgError as e:  # a singular IK system: the state is unusable
             reason, detail = "unstable", f"linear algebra failed in the controller: {e}"
+        finally:
+            bounds.close()
         return self._result(reason, detail, *recorded, time.perf_counter() - wall)
 
     def _result(self, reason, detail, enc, wrench, truth, wall_s) -> ContactResult:

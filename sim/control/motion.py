@@ -42,6 +42,10 @@ TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 WAYPOINT_S = 0.05
 """Spacing [s] of the sole-projected waypoints of joint motions (played linearly between)."""
+PROJECT_ITERATIONS = 6
+"""Sole-projection iterations per waypoint (from the last waypoint: ~1e-10 m in 3-6)."""
+MAX_SOLE_ERROR_M = 1e-5
+"""Largest sole error [m, rad] a certified motion's waypoints may leave (the welds absorb ~um)."""
 CHECK_PER_WAYPOINT = 2
 """Checked samples per waypoint interval (25 ms: under 15 mm of hand travel at full speed)."""
 CLEARANCE_CAP_M = 0.01
@@ -165,14 +169,19 @@ def _body_indices(robot: PlanningModel) -> np.ndarray:
 def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
                   duration_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
     """The played form of a min-jerk joint motion: waypoint times [s] and the postures there,
-    projected on the held soles (the reference is interpolated linearly between them)."""
+    projected on the held soles (the reference is interpolated linearly between them). Each
+    projection starts from the last waypoint's base and legs, within the joint limits alone
+    (not the IK's comfort bounds): from the interpolated legs and against the hip-roll comfort
+    bound, 3 iterations once left a 4 mm sole error and a 0.53 rad leg jump at one waypoint (a
+    2 cm jump of the base that threw the centre of pressure out of the feet)."""
     model = ik.robot.model
     n_way = max(1, int(np.ceil(duration_s / WAYPOINT_S)))
     times = np.linspace(0.0, duration_s, n_way + 1)
     way = [q_start.copy()]
     for t in times[1:]:
         way.append(ik.project(pin.interpolate(model, q_start, q_target,
-                                              min_jerk(t / duration_s)), iterations=3))
+                                              min_jerk(t / duration_s)),
+                              iterations=PROJECT_ITERATIONS, start=way[-1], comfort=False))
     return times, way
 
 
@@ -332,6 +341,10 @@ class MotionPlanner:
         prev = q_start
         for q_to, T in zip(waypoints, durations_s):
             times, way = joint_segment(self.ik, prev, q_to, T)
+            sole = max(self.ik.sole_error(q) for q in way)
+            if sole > MAX_SOLE_ERROR_M:
+                return "motion_joint_limit", (f"the legs cannot hold the soles along the path "
+                                              f"(error {1e3 * sole:.2f} mm)")
             # the inertia from the waypoints: the servos smooth the linear pieces between them
             fault = self._cop_fault(way, times[1] - times[0], worst)
             if fault:

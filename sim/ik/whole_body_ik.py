@@ -56,6 +56,7 @@ class WholeBodyIK:
         self._posture_w2 = np.zeros(n)
         self._lower = np.full(n, -np.inf)
         self._upper = np.full(n, np.inf)
+        self._limit_lower, self._limit_upper = self._lower.copy(), self._upper.copy()
         for j in robot.joint_names:
             iv, iq = robot.idx_v(j), robot.idx_q(j)
             role, _, number = classify_joint(j)
@@ -64,6 +65,7 @@ class WholeBodyIK:
             self._posture_w2[iv] = (o.body_posture_weight if body else o.arm_posture_weight) ** 2
             self._lower[iv] = robot.lower[iq] + o.limit_margin_rad
             self._upper[iv] = robot.upper[iq] - o.limit_margin_rad
+            self._limit_lower[iv], self._limit_upper[iv] = self._lower[iv], self._upper[iv]
             if role == "leg" and number == 4:
                 self._lower[iv] = max(self._lower[iv], o.min_knee_rad)
             if role == "arm" and number == 4:
@@ -302,18 +304,45 @@ class WholeBodyIK:
             and sol.foot_error_m < tol_m and balanced and not self.out_of_bounds(q)
         return sol._replace(converged=converged, iterations=it)
 
-    def project(self, q: np.ndarray, iterations: int = 20) -> np.ndarray:
-        """The configuration nearest ``q`` (legs and base moving) with both soles in place."""
+    def project(self, q: np.ndarray, iterations: int = 20,
+                start: np.ndarray | None = None, comfort: bool = True) -> np.ndarray:
+        """The configuration nearest ``q`` (legs and base moving) with both soles in place,
+        searched from ``start``'s base and legs (default: ``q``'s); ``comfort=False`` bounds
+        the legs by their limits (less the margin) alone, not by the knee and hip comfort
+        bounds (a motion between two comfortable postures may pass outside them)."""
         r = self.robot
         active = self.active_indices("left", tuple(j for j in r.joint_names
                                                    if classify_joint(j).role == "leg"))
         q0, q = q.copy(), q.copy()
-        for _ in range(iterations):
-            v = self.step(q, [], active, q0, posture_weight=1.0)
-            q = pin.integrate(r.model, q, v)
-            if np.abs(v).max() < 1e-13:
-                break
+        if start is not None:
+            legs = self._q_of_v[active]
+            q[legs[legs >= 0]] = start[legs[legs >= 0]]
+            q[:7] = start[:7]
+        with contextlib.nullcontext() if comfort else self._limits_only():
+            for _ in range(iterations):
+                v = self.step(q, [], active, q0, posture_weight=1.0)
+                q = pin.integrate(r.model, q, v)
+                if np.abs(v).max() < 1e-13:
+                    break
         return q
+
+    @contextlib.contextmanager
+    def _limits_only(self):
+        saved = self._lower, self._upper
+        self._lower, self._upper = self._limit_lower, self._limit_upper
+        self._active_cache.clear()
+        try:
+            yield
+        finally:
+            self._lower, self._upper = saved
+            self._active_cache.clear()
+
+    def sole_error(self, q: np.ndarray) -> float:
+        """Largest error [m, rad] of the two soles at ``q`` against where they are held."""
+        r = self.robot
+        r.forward(q)
+        return max(float(np.abs(contact_error(r.data.oMf[fid], Tf)).max())
+                   for fid, Tf in self.feet)
 
     def out_of_bounds(self, q: np.ndarray) -> list[str]:
         """Joints outside the IK's bounds (limits less the margin, knee flexion)."""
