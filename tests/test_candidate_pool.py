@@ -13,9 +13,10 @@ from planecal.sim.candidates import ACCEPTED, REJECTIONS, CandidatesConfig, gene
 from planecal.sim.candidates.verify import CLEARANCE_TOLERANCE_M, CONTACT_TOLERANCE, verify_pool
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper.toml"
-TEST_PER_CHAIN = 180
-"""The paper scenario at 10 candidates per target (its 18 targets per chain): 360 candidates,
-~30 s on 2 cores. The full 1500 per chain is verified by scripts/verify_pool.py."""
+TEST_PER_CHAIN = 72
+"""The paper scenario at 4 candidates per target (its 18 targets per chain): 144 candidates,
+each with its contact motion certified (~0.5 s of the ~1 s per candidate); ~80 s on 2 cores.
+The full 1500 per chain is verified by scripts/verify_pool.py."""
 TINY = CandidatesConfig(per_chain=4, chains=("left",), target_grid=(1, 2), probe_attempts=6)
 
 

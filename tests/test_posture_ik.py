@@ -5,9 +5,10 @@ import pinocchio as pin
 import pytest
 
 from planecal.models import Bench, get_chain
+from planecal.models.chains import TORSO_JOINTS
 from planecal.models.statics import arm_torque_ratio
 from planecal.sim.candidates.collision import free_flyer_model
-from planecal.sim.candidates.posture_ik import IKSettings, PostureIK
+from planecal.sim.candidates.posture_ik import REVERSED_STATUS, IKSettings, PostureIK
 from planecal.sim.candidates.support import support_polygon
 
 BENCH = Bench()
@@ -63,9 +64,10 @@ def test_converged_solutions_meet_feet_contact_balance_and_limits(ik_left, solut
 
 def test_the_touching_arm_holds_its_weight_within_the_torque_bound_even_at_a_far_target(ik_left):
     """At the far corner across the table the unbounded IK's postures need up to ~100 % of an
-    arm joint's effort limit; with the bound, every feasible solution stays within 0.83 of it
-    (Pinocchio's computeGeneralizedGravity on the free-flyer model, base orientation included)
-    and the IK's own torque ratio equals Pinocchio's."""
+    arm or torso joint's effort limit; with the bound, every feasible solution keeps the torso
+    and the touching arm within 0.83 of it (Pinocchio's computeGeneralizedGravity on the
+    free-flyer model, base orientation included) and the IK's own torque ratio equals
+    Pinocchio's."""
     model = free_flyer_model()
     data = model.createData()
     far = np.array([0.19, -0.25])
@@ -76,12 +78,18 @@ def test_the_touching_arm_holds_its_weight_within_the_torque_bound_even_at_a_far
         sols = [s for s in (ik.solve(far, ik.random_draw(rng)) for _ in range(6))
                 if s.residual < 1e-9]
         assert len(sols) >= 4
-        ratios[label] = [arm_torque_ratio(model, data, np.r_[s.base_pose, s.q], "left")
-                         for s in sols]
+        ratios[label] = [max(arm_torque_ratio(model, data, np.r_[s.base_pose, s.q], "left"),
+                             _torso_ratio(model, data, np.r_[s.base_pose, s.q])) for s in sols]
         if label == "bounded":
             assert [s.torque_ratio for s in sols] == pytest.approx(ratios[label], abs=1e-9)
     assert max(ratios["bounded"]) <= ik_left.settings.max_torque_ratio + 1e-7
     assert max(ratios["unbounded"]) > 0.9
+
+
+def _torso_ratio(model, data, q):
+    idx = [model.joints[model.getJointId(j)].idx_v for j in TORSO_JOINTS]
+    g = pin.computeGeneralizedGravity(model, data, q)
+    return float(np.abs(g[idx] / model.effortLimit[idx]).max())
 
 
 def test_ranged_yaw_keeps_the_contact_frame_inside_the_range():
@@ -97,13 +105,15 @@ def test_ranged_yaw_keeps_the_contact_frame_inside_the_range():
 
 def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_left):
     """A target 2.4 m in front of the feet is never met: IPOPT reports it infeasible (or runs out
-    of iterations); with no iteration limit, the wall-time budget is what ends each solve."""
+    of iterations, or ends on a reversed hand); with no iteration limit, the wall-time budget is
+    what ends each solve."""
     far = np.array([1.8, 0.0])  # plane frame: 2.42 m ahead of the robot
     rng = np.random.default_rng(0)
     for _ in range(3):
         sol = ik_left.solve(far, ik_left.random_draw(rng))
         assert sol.residual > 1e-3
-        assert sol.status in ("Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded")
+        assert sol.status in ("Infeasible_Problem_Detected", "Maximum_Iterations_Exceeded",
+                              REVERSED_STATUS)
     budget = PostureIK("left", BENCH, IKSettings(max_iterations=10**6, time_budget_s=0.005))
     for _ in range(3):
         sol = budget.solve(far, budget.random_draw(rng))

@@ -30,9 +30,13 @@ from planecal.sim.candidates.generate import generate_pool
 POOL_FILE = "pool.npz"
 STATS_FILE = "pool_stats.json"
 CHECKPOINT_FILE = "attempts.partial.npz"
-_SOURCES = [Path(__file__).parent, Path(pool_file.__file__), Path(models.__file__).parent]
+_SIM = Path(__file__).parents[1]
+_SOURCES = [Path(__file__).parent, Path(pool_file.__file__), Path(models.__file__).parent,
+            _SIM / "ik", _SIM / "control" / "motion.py", _SIM / "control" / "zmp.py",
+            _SIM / "options.py", _SIM / "world" / "geometry.py"]
 """The code a pool depends on: the generator, the pool file format, the robot models (with the
-rigid transforms of `planecal.models.lie`)."""
+rigid transforms of `planecal.models.lie`), and the contact-motion certificate (the planner,
+its whole-body IK, the contact options it times the motion with)."""
 
 
 def _source_digest() -> str:

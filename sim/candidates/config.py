@@ -46,6 +46,7 @@ class CandidatesConfig:
             support polygon along that motion, the contact force at the goal included.
         motion_hand_clearance_m: distance [m] both hands keep from the table in the free motion
             (the true hand is tens of mm off the nominal one).
+        motion_joint_margin_rad: distance [rad] every joint keeps from its limits along it.
         min_clearance_m: smallest distance [m] between bodies, and to the table (fingertips of
             the touching hand excepted).
         max_torque_ratio: largest static gravity torque of the touching arm's joints over their
@@ -71,6 +72,7 @@ class CandidatesConfig:
     motion_check: bool = True
     motion_cop_margin_m: float = field(default=0.035, metadata=within(0.0, 0.2))
     motion_hand_clearance_m: float = field(default=0.07, metadata=within(0.0, 0.5))
+    motion_joint_margin_rad: float = field(default=0.03, metadata=within(0.0, 0.5))
     min_clearance_m: float = field(default=0.005, metadata=within(0.0, 0.1))
     max_torque_ratio: float = field(default=0.85, metadata=within(0.05, 1.0))
     max_iterations: int = field(default=40, metadata=within(1, 100000))
@@ -92,7 +94,8 @@ class CandidatesConfig:
     def motion_limits(self) -> MotionLimits | None:
         """What a candidate's planned motion keeps to (None: motions are not certified)."""
         return MotionLimits(self.min_clearance_m, self.motion_cop_margin_m,
-                            self.motion_hand_clearance_m) if self.motion_check else None
+                            self.motion_hand_clearance_m, self.motion_joint_margin_rad) \
+            if self.motion_check else None
 
     def chain_targets(self, side: str, bench: Bench | None = None) -> np.ndarray:
         """(T, 2) targets [m] of one chain in the table-plane frame, a grid (x-major)."""

@@ -27,7 +27,6 @@ REASONS = {
     "motion_joint_limit": "the planned motion leaves the joint limits (not played)",
     "motion_collision": "the planned motion comes closer than the clearance (not played)",
     "motion_balance": "the planned centre of pressure leaves the margin (not played)",
-    "not_three_point": "the recorded contact is not a 3-point contact by the plan's geometry",
 }
 """The fixed vocabulary of `ContactResult.reason`, with what each means."""
 

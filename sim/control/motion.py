@@ -336,11 +336,10 @@ class MotionPlanner:
 
     def _route_fault(self, side: str, q_start: np.ndarray, waypoints: list[np.ndarray],
                      durations_s: list[float], worst: dict) -> tuple[str, str] | None:
-        """The free motion's timed samples: the centre of pressure with inertia, limits and
-        torques, then (the dearest) clearances with every table pair."""
-        prev = q_start
-        for q_to, T in zip(waypoints, durations_s):
-            times, way = joint_segment(self.ik, prev, q_to, T)
+        """The free motion's timed samples: the soles held, the centre of pressure with
+        inertia, limits and torques, then (the dearest) clearances with every table pair."""
+        samples = []
+        for times, way in self._segments(q_start, waypoints, durations_s):
             sole = max(self.ik.sole_error(q) for q in way)
             if sole > MAX_SOLE_ERROR_M:
                 return "motion_joint_limit", (f"the legs cannot hold the soles along the path "
@@ -349,20 +348,26 @@ class MotionPlanner:
             fault = self._cop_fault(way, times[1] - times[0], worst)
             if fault:
                 return fault
-            prev = q_to
-        samples = self.free_samples(q_start, waypoints, durations_s)
+            samples += self._between(way)
         return self._postures_fault(samples, side, None, worst)
+
+    def _segments(self, q_start, waypoints, durations_s):
+        prev = q_start
+        for q_to, T in zip(waypoints, durations_s):
+            yield joint_segment(self.ik, prev, q_to, T)
+            prev = q_to
+
+    def _between(self, way: list[np.ndarray]) -> list[np.ndarray]:
+        model = self.planning.model
+        return [pin.interpolate(model, way[k], way[k + 1], (i + 1) / CHECK_PER_WAYPOINT)
+                for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
 
     def free_samples(self, q_start: np.ndarray, waypoints, durations_s) -> list[np.ndarray]:
         """The postures the free motion's check visits: the played reference (sole-projected
         waypoints, linear between them) every ``WAYPOINT_S / CHECK_PER_WAYPOINT``."""
-        model = self.planning.model
-        prev, samples = q_start, [q_start]
-        for q_to, T in zip(waypoints, durations_s):
-            _, way = joint_segment(self.ik, prev, q_to, T)
-            samples += [pin.interpolate(model, way[k], way[k + 1], (i + 1) / CHECK_PER_WAYPOINT)
-                        for k in range(len(way) - 1) for i in range(CHECK_PER_WAYPOINT)]
-            prev = q_to
+        samples = [q_start]
+        for _, way in self._segments(q_start, waypoints, durations_s):
+            samples += self._between(way)
         return samples
 
     def _postures_fault(self, postures: list[np.ndarray], side: str, touching: str | None,
