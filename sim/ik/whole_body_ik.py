@@ -36,6 +36,10 @@ def contact_error(T_current: pin.SE3 | np.ndarray, T_target: pin.SE3 | np.ndarra
     return pin.log6(cur.actInv(tgt)).vector
 
 
+PROJECT_STEP_TOL_RAD = 1e-11
+"""`WholeBodyIK.project` stops once a step is this small (the soles are then held to ~1e-12)."""
+
+
 class WholeBodyIK:
     """Differential IK on a `PlanningModel` with both soles fixed at the bench's standing pose.
 
@@ -322,7 +326,7 @@ class WholeBodyIK:
             for _ in range(iterations):
                 v = self.step(q, [], active, q0, posture_weight=1.0)
                 q = pin.integrate(r.model, q, v)
-                if np.abs(v).max() < 1e-13:
+                if np.abs(v).max() < PROJECT_STEP_TOL_RAD:
                     break
         return q
 
