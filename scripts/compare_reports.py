@@ -17,8 +17,9 @@ import math
 import sys
 from pathlib import Path
 
-IGNORED = {"timings_s", "versions", "path", "seconds", "wall_s_per_contact", "cache"}
-"""Keys whose values describe the run (time, machine, location), not the campaign's result."""
+IGNORED = {"timings_s", "versions", "path", "seconds", "wall_s_per_contact", "cache", "run"}
+"""Keys whose values describe the run (time, machine, location, workers), not the campaign's
+result."""
 
 
 def differences(a, b, rtol: float = 0.0, where: str = "") -> list[str]:

@@ -9,15 +9,18 @@ from planecal.scenario import Scenario
 
 
 def run_campaign(scenario: Scenario, out: str | Path, seed: int | None = None,
-                 resume: bool = False, progress: Progress | None = None) -> dict:
+                 resume: bool = False, progress: Progress | None = None,
+                 workers: int | None = None) -> dict:
     """Run (or resume) a campaign in ``out``, then write report.md with its figures and (if
-    the scenario's ``[recording]`` is enabled) recording.rrd; returns report.json's content."""
+    the scenario's ``[recording]`` is enabled) recording.rrd; returns report.json's content.
+    ``workers``: processes for the contacts and validation holds (default: the machine's
+    cores); the numbers do not depend on it."""
     from planecal.campaign.recording.stage import write_recording
     from planecal.campaign.report.report_json import build_report
     from planecal.campaign.report.report_md import write_report_md
     from planecal.campaign.workdir import WorkDir
 
-    c = Campaign(scenario, out, seed, resume, progress)
+    c = Campaign(scenario, out, seed, resume, progress, workers)
     c.run()
     rep = build_report(c)
     WorkDir(out).write_json("report.json", rep)

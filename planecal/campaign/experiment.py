@@ -1,20 +1,21 @@
-"""Play the selected postures on the true robot in MuJoCo, one contact at a time.
+"""Play the selected postures on the true robot in MuJoCo, in batches of parallel contacts.
 
-Each chain plays its selected candidates, then replaces each failed contact by the candidate that
-adds the most information to the contacts that succeeded (or, as an option, by the next-ranked
-one), until it has the wanted number of successful contacts. Each contact
-starts from the standing robot with its own encoder-noise stream (seeded by the
-campaign seed, the chain and the pool row), so a contact's numbers do not depend on the ones
-played before it: an interrupted campaign resumed with ``--resume`` gives the same numbers as an
-uninterrupted one. Every finished contact is written at once, atomically: its summary
-(``contacts/<side>_<row>.json``) and its time series (``.npz``).
+Each chain plays its selected candidates (one batch, both chains at once), then replaces the
+failed contacts by the candidates that add the most information to the contacts that succeeded
+(or, as an option, by the next-ranked ones), a batch of as many as are missing at a time, until
+it has the wanted number of successful contacts. Each contact starts from the standing robot
+with its own encoder-noise stream (seeded by the campaign seed, the chain and the pool row), so
+a contact's numbers do not depend on the ones played before it nor on the process that played
+it: the results are the same for any number of workers, and an interrupted campaign resumed
+with ``--resume`` gives the same numbers as an uninterrupted one. Every finished contact is
+written at once, atomically: its summary (``contacts/<side>_<row>.json``) and its time series
+(``.npz``).
 """
 
 from __future__ import annotations
 
-import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -61,46 +62,86 @@ def largest_gain(info, pool_idx: np.ndarray) -> Chooser:
     return choose
 
 
-def play_planned(robot, pool: Pool, planned: dict[str, list[int]], wanted: dict[str, int],
+def play_one(robot, pool: Pool, side: str, row: int, seed: int,
+             contact_options=None) -> tuple[dict, dict]:
+    """Play pool candidate ``row`` from the standing robot with the contact's own noise stream:
+    its JSON summary and its time-series arrays (what one worker does per contact)."""
+    from planecal import sim
+
+    stand_seeded(robot, contact_seed(seed, side, row))
+    res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options)
+    return res.to_json_dict(), res.series.as_arrays()
+
+
+def play_planned(players, planned: dict[str, list[int]], wanted: dict[str, int],
                  choosers: dict[str, Chooser], work: WorkDir, seed: int, key: str,
-                 max_attempts_factor: float = 3.0, contact_options=None,
+                 max_attempts_factor: float = 3.0,
                  progress: Callable[[str], None] | None = None) -> list[dict]:
     """Play each chain's planned candidates, then replacements, until ``wanted[side]``
     contacts succeed.
 
-    The planned ones are played first, in their order (a batch: with contacts in parallel they
-    could all run at once); each failure (unreachable approach, torque or joint limit,
-    collision...) is then made up by the candidate ``choosers[side]`` picks from what has
-    succeeded so far, one at a time, up to ``max_attempts_factor`` times the wanted number of
-    attempts. Returns every attempt's summary (reused when resumed).
+    Contacts are played in batches, every chain's at once, on ``players``
+    (`planecal.campaign.workers.Players`): first the planned candidates; then, while a chain
+    has fewer successes than wanted and has tried fewer than ``max_attempts_factor`` times the
+    wanted number, a batch of as many replacements as it misses, which ``choosers[side]``
+    picks one after another as if each of them succeeded. What is played depends on the
+    results of earlier batches only, never on the number of workers nor on the order in which
+    contacts finish. Each finished contact is written at once (records are reused by ``key``
+    when resumed). Returns every attempt's record, chain by chain in the order tried.
     """
-    from planecal import sim
-
-    out = []
-    for side, rows in planned.items():
-        queue, tried, succeeded = [int(r) for r in rows], [], []
-        while len(succeeded) < wanted[side] and len(tried) < max_attempts_factor * wanted[side]:
-            replacing = not queue
-            row = queue.pop(0) if queue else choosers[side](succeeded, tried)
-            if row is None:
-                break
-            rec = stored(work, f"contacts/{side}_{row:05d}.json", key)
-            if rec is None:
-                stand_seeded(robot, contact_seed(seed, side, row))
-                t0 = time.perf_counter()
-                res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options)
-                rec = {"key": key, "side": side, "row": int(row), "rank": len(tried),
-                       "replacement": replacing, "wall_s": time.perf_counter() - t0,
-                       **res.to_json_dict()}
-                work.write_npz(f"contacts/{side}_{row:05d}.npz", res.series.as_arrays())
-                work.write_json(f"contacts/{side}_{row:05d}.json", rec)
-            out.append(rec)
-            tried.append(row)
+    sides = list(planned)
+    cap = {s: int(max_attempts_factor * wanted[s]) for s in sides}
+    tried: dict[str, list[int]] = {s: [] for s in sides}
+    succeeded: dict[str, list[int]] = {s: [] for s in sides}
+    records: dict[str, list[dict]] = {s: [] for s in sides}
+    batch = {s: [int(r) for r in planned[s]][:cap[s]] if wanted[s] > 0 else [] for s in sides}
+    n_batch = 0
+    while any(batch.values()):
+        jobs = [(s, row, len(tried[s]) + i) for s in sides for i, row in enumerate(batch[s])]
+        for (side, row, rank), rec in zip(jobs, _play_batch(players, jobs, n_batch, work, seed,
+                                                             key)):
+            records[side].append(rec)
+            tried[side].append(row)
             if rec["success"]:
-                succeeded.append(row)
+                succeeded[side].append(row)
             if progress:
-                progress(f"{side} #{len(tried) - 1} {rec['reason']}")
+                progress(f"{side} #{rank} {rec['reason']}")
+        n_batch += 1
+        batch = {s: replacements(choosers[s], succeeded[s], tried[s],
+                                 min(wanted[s] - len(succeeded[s]), cap[s] - len(tried[s])))
+                 for s in sides}
+    return [rec for s in sides for rec in records[s]]
+
+
+def replacements(choose: Chooser, succeeded: list[int], tried: list[int], n: int) -> list[int]:
+    """Up to ``n`` rows for the next batch, each picked by ``choose`` as if the ones picked
+    before it had succeeded (a replacement batch cannot wait for its own results)."""
+    out: list[int] = []
+    while len(out) < n:
+        row = choose(succeeded + out, tried + out)
+        if row is None:
+            break
+        out.append(int(row))
     return out
+
+
+def _play_batch(players, jobs: list[tuple[str, int, int]], n_batch: int, work: WorkDir,
+                seed: int, key: str) -> Iterator[dict]:
+    """The records of ``jobs`` (side, row, rank) in their order: stored ones reused, the others
+    played on ``players`` (all at once) and written as they come."""
+    stored_recs = {(s, r): stored(work, f"contacts/{s}_{r:05d}.json", key) for s, r, _ in jobs}
+    todo = [(s, r) for s, r, _ in jobs if stored_recs[(s, r)] is None]
+    played = players.run([("contact", s, r, seed) for s, r in todo])
+    for side, row, rank in jobs:
+        rec = stored_recs[(side, row)]
+        if rec is None:
+            out = next(played)
+            rec = {"key": key, "side": side, "row": int(row), "rank": rank,
+                   "replacement": n_batch > 0, "batch": n_batch, "wall_s": out["wall_s"],
+                   "worker_pid": out["worker_pid"], **out["summary"]}
+            work.write_npz(f"contacts/{side}_{row:05d}.npz", out["arrays"])
+            work.write_json(f"contacts/{side}_{row:05d}.json", rec)
+        yield rec
 
 
 def stored(work: WorkDir, rel: str, key: str) -> dict | None:

@@ -47,6 +47,7 @@ from planecal.campaign.validation import (
     unseen_rows,
 )
 from planecal.campaign.workdir import WorkDir, fingerprint
+from planecal.campaign.workers import Players, RobotSpec, check_workers
 from planecal.models import CHAIN_NAMES
 from planecal.scenario import Scenario
 
@@ -92,10 +93,14 @@ class Campaign:
         seed: campaign seed (default: the scenario's).
         resume: reuse finished stages and contacts whose inputs are unchanged.
         progress: progress-bar factory (see `Progress`).
+        workers: processes that play the contacts and validation holds (default: the
+            machine's cores; 1: in this process). The results do not depend on it.
     """
 
     def __init__(self, scenario: Scenario, out: str | Path, seed: int | None = None,
-                 resume: bool = False, progress: Progress | None = None):
+                 resume: bool = False, progress: Progress | None = None,
+                 workers: int | None = None):
+        self.workers = check_workers(workers)
         self.sc = scenario
         self.seed = scenario.seed if seed is None else int(seed)
         self.work = WorkDir(out)
@@ -114,6 +119,7 @@ class Campaign:
 
         self.contact_options = sim.ContactOptions()
         """How the contacts are played (and so how many encoder samples a record averages)."""
+        self._players: Players | None = None
 
     # ---- stages --------------------------------------------------------------------------
 
@@ -176,16 +182,12 @@ class Campaign:
         return SelectionResult(out)
 
     def experiment_stage(self, selection: SelectionResult) -> ExperimentResult:
-        from planecal.calib.design.pool import load_pool
-
-        pool = load_pool(self.work.path("pool", "pool.npz"))
         planned = {s: c.pool_rows for s, c in selection.chains.items()}
         wanted = {s: c.k for s, c in selection.chains.items()}
-        robot = self._robot(self.truth())
+        players = self.players()
         tick = self.progress("contacts", sum(wanted.values()))
-        contacts = play_planned(robot, pool, planned, wanted, self.choosers(selection),
-                                self.work, self.seed, self.keys["contact"],
-                                contact_options=self.contact_options, progress=tick)
+        contacts = play_planned(players, planned, wanted, self.choosers(selection),
+                                self.work, self.seed, self.keys["contact"], progress=tick)
         return ExperimentResult(summarise(contacts),
                                 [ContactAttempt(c["side"], int(c["row"]), bool(c["success"]),
                                                 c["reason"]) for c in contacts])
@@ -227,10 +229,10 @@ class Campaign:
         pool = load_pool(self.work.path("pool", "pool.npz"))
         rows = unseen_rows(pool, self.results["experiment"].played(), self.seed)
         models = self.belief_models()
-        robot = self._robot(self.truth())
+        players = self.players()
         n = self.sc.validation.postures_per_chain
         tick = self.progress("validation", int(MAX_ATTEMPTS_FACTOR * n) * len(rows))  # at most
-        touch = touch_validation(robot, pool, rows, models, self.work, self.seed,
+        touch = touch_validation(players, rows, models, self.work, self.seed,
                                  self.keys["validation"], wanted=n, progress=tick)
         pose6d = pose6d_validation(build_model(self.bench), models,
                                    self.sc.validation.pose6d_postures, self.seed + 5)
@@ -267,29 +269,39 @@ class Campaign:
         ident = self.results["identification"].errors
         return {"nominal": GeometricErrors.zero(), "calibrated": ident, "truth": self.truth()}
 
-    def _robot(self, truth: GeometricErrors):
-        from planecal import sim
+    def players(self) -> Players:
+        """The campaign's contact players on the true robot (``workers`` processes, started
+        once for the experiment and the validation; `close` ends them)."""
+        if self._players is None:
+            from planecal.calib.design.pool import load_pool
 
-        e = self.sc.experiment
-        enc = sim.EncoderOptions(sigma_rad=float(np.deg2rad(e.encoder_sigma_deg)),
-                                 resolution_rad=float(np.deg2rad(e.encoder_resolution_deg)))
-        extra = ({"hip_flex_stiffness_nm_per_rad": e.hip_flex_stiffness_nm_per_rad}
-                 if e.hip_flex_stiffness_nm_per_rad > 0 else {})
-        scene = sim.build_scene(truth, self.bench, sim.SceneOptions(encoders=enc, **extra))
-        return sim.SimRobot(scene)
+            pool = load_pool(self.work.path("pool", "pool.npz"))
+            spec = RobotSpec.of(self.truth(), self.bench, self.sc.experiment, pool,
+                                self.contact_options)
+            self._players = Players(spec, self.workers)
+        return self._players
+
+    def close(self) -> None:
+        """End the worker processes, if any were started."""
+        if self._players is not None:
+            self._players.close()
+            self._players = None
 
     # ---- the whole campaign --------------------------------------------------------------
 
     def run(self) -> dict[str, object]:
         t0 = time.perf_counter()
         r = self.results
-        r["truth"] = self._stage("truth", self.truth_stage)
-        r["pool"] = self._stage("pool", self.pool_stage)
-        r["identifiability"] = self._stage("identifiability", self.identifiability_stage)
-        r["selection"] = self._stage("selection", self.selection_stage)
-        r["experiment"] = self._stage("experiment",
-                                      lambda: self.experiment_stage(r["selection"]))
-        r["identification"] = self._stage("identification", self.identification_stage)
-        r["validation"] = self._stage("validation", self.validation_stage)
+        try:
+            r["truth"] = self._stage("truth", self.truth_stage)
+            r["pool"] = self._stage("pool", self.pool_stage)
+            r["identifiability"] = self._stage("identifiability", self.identifiability_stage)
+            r["selection"] = self._stage("selection", self.selection_stage)
+            r["experiment"] = self._stage("experiment",
+                                          lambda: self.experiment_stage(r["selection"]))
+            r["identification"] = self._stage("identification", self.identification_stage)
+            r["validation"] = self._stage("validation", self.validation_stage)
+        finally:
+            self.close()
         self.timings["total_this_run"] = time.perf_counter() - t0
         return r

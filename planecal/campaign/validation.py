@@ -23,7 +23,7 @@ from collections.abc import Callable
 import numpy as np
 import pinocchio as pin
 
-from planecal.calib import GeometricErrors, PlaneContactModel, build_model, random_postures
+from planecal.calib import GeometricErrors, PlaneContactModel, random_postures
 from planecal.calib.estimation.residuals import COMPONENTS, to_display_units
 from planecal.campaign.experiment import contact_seed, goal_of, stand_seeded, stored
 from planecal.campaign.tracking import TRACKING_LIMIT_RAD, hold_tracking
@@ -36,7 +36,7 @@ MAX_ATTEMPTS_FACTOR = 4.0
 """Validation rows tried per chain at most, as a multiple of the postures wanted."""
 
 
-def touch_validation(robot, pool, rows: dict[str, list[int]],
+def touch_validation(players, rows: dict[str, list[int]],
                      models: dict[str, GeometricErrors], work: WorkDir, seed: int, key: str,
                      wanted: int, max_attempts_factor: float = MAX_ATTEMPTS_FACTOR,
                      progress: Callable[[str], None] | None = None) -> dict:
@@ -45,7 +45,11 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
     Each chain goes down its (seeded, unseen) rows until ``wanted`` postures were held with
     all three models, or ``max_attempts_factor * wanted`` were tried: a posture the robot
     cannot hold (balance, self-collision) is replaced by the next, as an experimenter would;
-    every attempt is recorded and counted in ``failed``.
+    every attempt is recorded and counted in ``failed``. The holds are played on ``players``
+    (`planecal.campaign.workers.Players`) in batches, every chain's at once: first ``wanted``
+    rows per chain, then as many more as postures are still missing. A batch never holds more
+    rows than the chain still needs, so the rows tried are the ones going down the list one
+    at a time would try, whatever the number of workers.
 
     Planning "with a model" means: a whole-body posture (nominal whole-body IK: legs, balance,
     both soles) whose contact frame the model's chain (sole -> contact, with its own table
@@ -54,7 +58,7 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
     loop, so a calibrated URDF is no whole-body planning model.
 
     Args:
-        robot: the controller (nominal planning model) on the true scene.
+        players: the controllers (nominal planning model) on the true scene.
         models: label ("nominal", "calibrated", "truth") -> the errors that model believes in.
         rows: side -> unseen pool rows, in the order to try them.
     Returns:
@@ -63,25 +67,37 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
          "held_by_all", "postures": [...]}, z in mm, roll and pitch in deg; the statistics are
         over the ``held_by_all`` postures that all three models held.
     """
-    chains = build_model(robot.scene.bench)
-    records = []
-    for side, side_rows in rows.items():
-        held = 0
-        for n_tried, row in enumerate(side_rows):
-            if held >= wanted or n_tried >= max_attempts_factor * wanted:
-                break
-            rel = f"validation/{side}_{row:05d}.json"
-            rec = stored(work, rel, key)
+    sides = list(rows)
+    cap = {s: int(max_attempts_factor * wanted) for s in sides}
+    per_side: dict[str, list[dict]] = {s: [] for s in sides}
+    held = dict.fromkeys(sides, 0)
+
+    def next_batch(side: str) -> list[int]:
+        n = min(wanted - held[side], cap[side] - len(per_side[side]))
+        start = len(per_side[side])
+        return [int(r) for r in rows[side][start:start + max(0, n)]]
+
+    batch = {s: next_batch(s) for s in sides}
+    while any(batch.values()):
+        todo = [(s, row) for s in sides for row in batch[s]]
+        done = {(s, row): stored(work, f"validation/{s}_{row:05d}.json", key)
+                for s, row in todo}
+        jobs = [("hold", s, row, label, dict(errors.values), seed)
+                for s, row in todo if done[(s, row)] is None for label, errors in models.items()]
+        results = players.run(jobs)
+        for side, row in todo:
+            rec = done[(side, row)]
             if rec is None:
-                rec = {"key": key, "side": side, "row": int(row)}
-                for label, errors in models.items():
-                    rec[label] = _hold(robot, chains.chains[side], side,
-                                       goal_of(robot, pool, row), label, errors, seed, row)
-                work.write_json(rel, rec)
-            records.append(rec)
-            held += all(rec[label]["ok"] for label in models)
+                rec = {"key": key, "side": side, "row": row}
+                for label in models:
+                    rec[label] = next(results)
+                work.write_json(f"validation/{side}_{row:05d}.json", rec)
+            per_side[side].append(rec)
+            held[side] += all(rec[label]["ok"] for label in models)
             if progress:
-                progress(f"{side} {row} ({held}/{wanted} held)")
+                progress(f"{side} {row} ({held[side]}/{wanted} held)")
+        batch = {s: next_batch(s) for s in sides}
+    records = [r for s in sides for r in per_side[s]]
     out = {"postures": [{k: v for k, v in r.items() if k != "key"} for r in records]}
     paired = [r for r in records if all(r[label]["ok"] for label in LABELS)]
     out["attempted"], out["held_by_all"] = len(records), len(paired)
@@ -94,9 +110,12 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
     return out
 
 
-def _hold(robot, chain_model, side, q_nom, label, errors, seed, row) -> dict:
+def hold_posture(robot, chain_model, pool, side: str, row: int, errors: GeometricErrors,
+                 seed: int) -> dict:
+    """Pool row ``row`` planned with a model's chain (``errors``) and held from the standing
+    robot with the row's own noise stream (the same for the three models: a paired test)."""
     stand_seeded(robot, contact_seed(seed + 1, side, row))
-    m, detail, holds, err = hold_tracking(robot, chain_model, side, q_nom,
+    m, detail, holds, err = hold_tracking(robot, chain_model, side, goal_of(robot, pool, row),
                                           errors.chain_theta(side))
     if m is None:
         return {"ok": False, "reason": "unreachable", "detail": detail}

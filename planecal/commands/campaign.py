@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from planecal.commands._common import add_scenario_arguments, print_json
+from planecal.commands._common import add_scenario_arguments, positive_int, print_json
 
 
 def add_parser(sub) -> None:
@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue in DIR: reuse finished stages and contacts whose inputs are "
                         "unchanged")
+    p.add_argument("--workers", type=positive_int, default=None, metavar="N",
+                   help="processes that play the contacts and validation holds (default: the "
+                        "machine's cores); the results are the same for any N")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     p.set_defaults(run=run)
@@ -55,7 +58,7 @@ def run(args) -> int:
 
     scenario = load_scenario(args.scenario)
     report = run_campaign(scenario, args.out, seed=args.seed, resume=args.resume,
-                          progress=_progress_factory(args.quiet))
+                          progress=_progress_factory(args.quiet), workers=args.workers)
     if args.json:
         print_json(report)
         return 0
@@ -83,5 +86,5 @@ def _print_summary(rep: dict, out: Path) -> None:
         print(f"  {label:<22}{cells}")
     rec = rep["recovery"]
     print(f"  recovery: NEES {rec['nees']:.1f} for {rec['dof']} degrees of freedom; "
-          f"total {rep['timings_s']['total']:.0f} s")
+          f"total {rep['timings_s']['total']:.0f} s on {rep['run']['workers']} worker(s)")
     print(f"  report: {out / 'report.md'}; recording: {out / 'recording.rrd'}")

@@ -23,6 +23,9 @@ def add_parser(sub) -> None:
                    help="continue in DIR: skip the runs that finished with the same inputs")
     p.add_argument("--max-parallel", type=positive_int, metavar="N",
                    help="at most N runs at once (default: as many as Ray's CPUs allow)")
+    p.add_argument("--workers-per-run", type=positive_int, default=1, metavar="N",
+                   help="processes each campaign plays its contacts on, and the CPUs its Ray "
+                        "task reserves (default: 1); the results are the same for any N")
     p.add_argument("--collect", action="store_true",
                    help="also bring back each run's heavy files (recording.rrd, URDFs, .npz) "
                         "from the workers; otherwise they stay in the worker's study_runs/ "
@@ -39,7 +42,7 @@ def run(args) -> int:
     import_ray()
     rows = run_study(study, args.out, address=args.address, resume=args.resume,
                      max_parallel=args.max_parallel, collect=args.collect,
-                     progress=not args.quiet)
+                     progress=not args.quiet, workers_per_run=args.workers_per_run)
     ok = sum(r["status"] == "ok" for r in rows)
     print(f"study {study.name!r}: {ok}/{len(rows)} runs finished, "
           f"{len(rows) - ok} failed; {args.out / 'report.md'}")

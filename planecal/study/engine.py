@@ -25,9 +25,10 @@ from planecal.study.rows import failed_row, row_from_report, write_results
 from planecal.study.spec import RunSpec, Study
 
 CPUS_PER_RUN = 1
-"""CPUs each run's task reserves: a campaign is one process with one BLAS thread (the driver
-builds the candidate pool, the one stage that uses every core, before dispatching), and so is a
-round trip."""
+"""CPUs each run's task reserves by default: a campaign plays its contacts in its own process
+(``workers=1``) with one BLAS thread (the driver builds the candidate pool, the one stage that
+uses every core, before dispatching), and a round trip is one process too. With
+``workers_per_run`` N, a campaign reserves N CPUs and plays its contacts on N processes."""
 MAX_RETRIES = 2
 """Retries of a run whose worker died (killed, out of memory, node lost); an exception in the
 run is not retried: it becomes an error row."""
@@ -47,7 +48,8 @@ def import_ray():
 
 def run_study(study: Study, out: str | Path, address: str | None = None, resume: bool = False,
               max_parallel: int | None = None, collect: bool = False, progress: bool = True,
-              num_cpus: int | None = None, ray_temp_dir: str | None = None) -> list[dict]:
+              num_cpus: int | None = None, ray_temp_dir: str | None = None,
+              workers_per_run: int = CPUS_PER_RUN) -> list[dict]:
     """Run (or resume) ``study`` into ``out``; returns the rows, in the study's run order.
 
     Args:
@@ -56,6 +58,8 @@ def run_study(study: Study, out: str | Path, address: str | None = None, resume:
         max_parallel: at most this many runs in flight (default: as many as Ray's CPUs allow).
         collect: also bring back each run's heavy files (recording, URDFs, arrays).
         num_cpus, ray_temp_dir: of the local instance (default: all cores; Ray's temp folder).
+        workers_per_run: processes each campaign plays its contacts on, and the CPUs its task
+            reserves (the numbers do not depend on it).
     """
     ray = import_ray()
     out = Path(out)
@@ -72,7 +76,7 @@ def run_study(study: Study, out: str | Path, address: str | None = None, resume:
         _init_ray(ray, address, num_cpus, ray_temp_dir)
         try:
             _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel,
-                      collect, progress, address)
+                      collect, progress, address, workers_per_run)
         finally:
             ray.shutdown()
     from planecal.study.report import write_study_report
@@ -165,12 +169,13 @@ def _one_line(e: BaseException) -> str:
 
 
 def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, collect,
-              progress, address) -> None:
+              progress, address, workers_per_run=CPUS_PER_RUN) -> None:
     from tqdm import tqdm
 
     from planecal.study.worker import execute_run
 
-    task = ray.remote(execute_run).options(num_cpus=CPUS_PER_RUN, max_retries=MAX_RETRIES,
+    cpus = workers_per_run if study.kind == "campaign" else CPUS_PER_RUN
+    task = ray.remote(execute_run).options(num_cpus=cpus, max_retries=MAX_RETRIES,
                                            retry_exceptions=False)
     pool_ref = ray.put(pool) if pool is not None else None
     key = study_key(out, study)
@@ -187,7 +192,7 @@ def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, 
                 spec = waiting.pop(0)
                 job = {"run_id": spec.run_id, "kind": study.kind, "seed": spec.seed,
                        "scenario": spec.scenario, "roundtrip": spec.roundtrip,
-                       "study_key": key, "collect": collect}
+                       "study_key": key, "collect": collect, "workers": cpus}
                 pending[task.remote(job, pool_ref)] = (spec, time.time())
             ready, _ = ray.wait(list(pending), num_returns=1)
             ref = ready[0]

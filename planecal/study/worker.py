@@ -34,7 +34,8 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
     """Run ``job`` (built by `planecal.study.engine`) and return its outcome.
 
     Args:
-        job: run_id, kind, seed, scenario or roundtrip config, study_key, collect.
+        job: run_id, kind, seed, scenario or roundtrip config, study_key, collect, workers
+            (the processes a campaign plays its contacts on; default 1).
         pool: the driver's candidate pool ({"key", "files": {name: bytes}}) for a campaign:
             installed into this node's pool cache when this node computes the same cache key
             (same code and libraries), so the campaign's pool stage is a cache hit.
@@ -55,7 +56,8 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
 
             if pool is not None:
                 _install_pool(job["scenario"], pool)
-            report = run_campaign(job["scenario"], work, seed=job["seed"], resume=True)
+            report = run_campaign(job["scenario"], work, seed=job["seed"], resume=True,
+                                  workers=job.get("workers", 1))  # the CPUs the task reserved
             report = _read_json(work / "report.json")  # as written (JSON types), as a reader
     except Exception as e:  # the run failed; the study goes on and records why
         return {"status": "error", "error": f"{type(e).__name__}: {e}",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import platform
 
 import numpy as np
@@ -88,4 +89,5 @@ def build_report(c: Campaign) -> dict:
                                                  "identified": models["calibrated"]}),
         "timings_s": {**stage_s, "total": float(sum(stage_s.values())),
                       "this_run": c.timings.get("total_this_run")},
+        "run": {"workers": c.workers, "cpu_count": os.cpu_count()},
     }

@@ -1,0 +1,194 @@
+"""Contacts and validation holds of one campaign on N processes, each with its own robot.
+
+Every job (one contact, or one validation hold with one model) starts by standing the robot with
+its own seeded encoder-noise stream (`planecal.campaign.experiment.stand_seeded`), so its result
+depends only on its inputs, never on which process played it nor on what that process played
+before: a campaign's numbers are the same for any number of workers. Results come back in the
+order the jobs were given, not in the order they finish.
+
+With one worker the jobs run in this process (no start-up cost: what a study's Ray task does).
+With more, the worker processes are started once per campaign with 'spawn' (MuJoCo and
+pinocchio objects cannot be pickled, and forking a parent whose solver and BLAS threads already
+ran is unsafe); each builds its robot once from the truth and the scenario, and runs one BLAS
+thread so that N workers use N cores. Jobs send pool rows and seeds; results come back as JSON
+records and time-series arrays.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Iterable, Iterator
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from multiprocessing import get_context
+
+import numpy as np
+
+from planecal.calib import GeometricErrors
+from planecal.calib.design.pool import Pool
+from planecal.config import ExperimentConfig
+from planecal.errors import PlanecalError
+from planecal.models import Bench
+
+
+def default_workers() -> int:
+    """The machine's cores (what ``--workers`` defaults to)."""
+    return os.cpu_count() or 1
+
+
+def check_workers(workers: int | None) -> int:
+    """``workers`` (None: `default_workers`), or a one-line error when it is below 1."""
+    if workers is None:
+        return default_workers()
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or workers < 1:
+        raise PlanecalError(f"workers must be an integer >= 1, got {workers!r}")
+    return int(workers)
+
+
+def build_robot(experiment: ExperimentConfig, bench: Bench, truth: GeometricErrors):
+    """The controller on the true scene: the error-injected robot with the scenario's encoders
+    and hip-flex compliance."""
+    from planecal import sim
+
+    e = experiment
+    enc = sim.EncoderOptions(sigma_rad=float(np.deg2rad(e.encoder_sigma_deg)),
+                             resolution_rad=float(np.deg2rad(e.encoder_resolution_deg)))
+    extra = ({"hip_flex_stiffness_nm_per_rad": e.hip_flex_stiffness_nm_per_rad}
+             if e.hip_flex_stiffness_nm_per_rad > 0 else {})
+    scene = sim.build_scene(truth, bench, sim.SceneOptions(encoders=enc, **extra))
+    return sim.SimRobot(scene)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """What a worker needs to build its robot and play pool rows (all picklable)."""
+
+    truth: dict[str, float]
+    """The injected errors' values (`GeometricErrors.values`, as a plain dict)."""
+    bench: Bench
+    experiment: ExperimentConfig
+    pool: Pool
+    contact_options: object = None
+    """`planecal.sim.ContactOptions` of the contacts (None: the defaults)."""
+
+    @classmethod
+    def of(cls, truth: GeometricErrors, bench: Bench, experiment: ExperimentConfig, pool: Pool,
+           contact_options=None) -> RobotSpec:
+        return cls(dict(truth.values), bench, experiment, pool, contact_options)
+
+
+class _Player:
+    """One process's robot (built once), and the jobs it knows how to play."""
+
+    def __init__(self, spec: RobotSpec):
+        self.spec = spec
+        self.robot = build_robot(spec.experiment, spec.bench, GeometricErrors(spec.truth))
+        # The feet's support polygon is cached on first use, computed through the scene's
+        # state of that moment: taken there, it differed in its last bits with the contact that
+        # came first (so with the number of workers). Taken now, from the initial state.
+        self.robot.support_polygon()
+        self.chains = None
+
+    def contact(self, side: str, row: int, seed: int) -> dict:
+        """One contact of the experiment: its JSON summary and its time-series arrays."""
+        from planecal.campaign.experiment import play_one
+
+        t0 = time.perf_counter()
+        summary, arrays = play_one(self.robot, self.spec.pool, side, row, seed,
+                                   self.spec.contact_options)
+        return {"summary": summary, "arrays": arrays, "wall_s": time.perf_counter() - t0,
+                "worker_pid": os.getpid()}
+
+    def hold(self, side: str, row: int, label: str, errors: dict[str, float],
+             seed: int) -> dict:
+        """One validation posture planned with one model's chain and held (`hold_posture`)."""
+        from planecal.calib import build_model
+        from planecal.campaign.validation import hold_posture
+
+        if self.chains is None:
+            self.chains = build_model(self.robot.scene.bench)
+        return hold_posture(self.robot, self.chains.chains[side], self.spec.pool, side, row,
+                            GeometricErrors(errors), seed)
+
+    def run(self, job: tuple):
+        kind, *args = job
+        return getattr(self, kind)(*args)
+
+
+_WORKER: _Player | None = None
+"""This worker process's player (set by `_start_worker`)."""
+
+
+def _start_worker(spec: RobotSpec) -> None:
+    global _WORKER
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1)  # for the life of the process: one core per worker
+    _WORKER = _Player(spec)
+
+
+def _run_in_worker(job: tuple):
+    return _WORKER.run(job)
+
+
+class Players:
+    """Plays jobs (``("contact", side, row, seed)`` or ``("hold", side, row, label, errors,
+    seed)``) on ``workers`` processes, or in this process with one; `close` ends them.
+
+    Args:
+        spec: what each player's robot is built from.
+        workers: processes (1: in this process, started on first use).
+    """
+
+    def __init__(self, spec: RobotSpec, workers: int = 1):
+        self.spec = spec
+        self.workers = check_workers(workers)
+        self._local: _Player | None = None
+        self._executor: ProcessPoolExecutor | None = None
+
+    def run(self, jobs: Iterable[tuple]) -> Iterator:
+        """Each job's result, in the order of ``jobs``, as soon as it and those before it are
+        done (all jobs are queued at once: the workers never wait for the caller)."""
+        jobs = list(jobs)
+        if not jobs:
+            return iter(())
+        if self.workers == 1:
+            return self._run_here(jobs)
+        if self._executor is None:
+            self._executor = ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"),
+                                                 initializer=_start_worker,
+                                                 initargs=(self.spec,))
+        return _in_order([self._executor.submit(_run_in_worker, j) for j in jobs])
+
+    def _run_here(self, jobs: list[tuple]) -> Iterator:
+        from planecal.blas import single_blas_thread
+
+        if self._local is None:
+            self._local = _Player(self.spec)
+        for job in jobs:
+            with single_blas_thread():  # as in a worker process: same numbers for any N
+                result = self._local.run(job)
+            yield result
+
+    def close(self) -> None:
+        """End the worker processes (jobs not started yet are cancelled)."""
+        if self._executor is not None:
+            self._executor.shutdown(wait=True, cancel_futures=True)
+            self._executor = None
+        self._local = None
+
+    def __enter__(self) -> Players:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def _in_order(futures: list[Future]) -> Iterator:
+    try:
+        for f in futures:
+            yield f.result()
+    finally:  # the caller stopped early (an error): drop what has not started
+        for f in futures:
+            f.cancel()
