@@ -148,12 +148,14 @@ def _no_mujoco_warnings(request):
 def quick_campaign(tmp_path_factory):
     """A finished campaign of scenarios/quick.toml (run once per session, ~2 min): its folder.
 
-    The candidate pool goes through the cache, as in real use; set PLANECAL_CACHE to keep it
-    between sessions.
+    Its contacts and validation holds are played on two worker processes (the resume test
+    replays some on one, in the test's process, and must find the same numbers). The candidate
+    pool goes through the cache, as in real use; set PLANECAL_CACHE to keep it between sessions.
     """
     from planecal.campaign import run_campaign
     from planecal.scenario import load_scenario
 
     out = tmp_path_factory.mktemp("quick_campaign")
-    run_campaign(load_scenario(Path(__file__).parents[1] / "scenarios" / "quick.toml"), out)
+    run_campaign(load_scenario(Path(__file__).parents[1] / "scenarios" / "quick.toml"), out,
+                 workers=2)
     return out

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +18,7 @@ from planecal.campaign import run_campaign
 from planecal.scenario import load_scenario
 
 QUICK = Path(__file__).parents[1] / "scenarios" / "quick.toml"
+COMPARE = Path(__file__).parents[1] / "scripts" / "compare_reports.py"
 REQUIRED = ("scenario", "seed", "versions", "identifiability", "selection", "experiment",
             "identification", "validation", "recovery", "plane_in_sole", "timings_s")
 ZRP = ("z_mm", "roll_deg", "pitch_deg")
@@ -91,21 +94,42 @@ def test_urdfs_load_in_pinocchio_and_carry_the_contact_frames(quick_campaign, re
             assert T.shape == (4, 4) and np.allclose(T[:3, :3].T @ T[:3, :3], np.eye(3))
 
 
-def test_resume_replays_only_what_was_lost_and_gives_identical_numbers(quick_campaign,
-                                                                       tmp_path):
-    """Delete half the contacts and every stage after the pool, resume: same report numbers."""
+def test_resumed_on_one_worker_gives_the_numbers_played_on_two(quick_campaign, tmp_path):
+    """The session campaign played its contacts and holds on two processes. Delete every other
+    contact and validation posture and every stage after the selection, and resume with one
+    worker (in this process, each contact after others than before): every section of the
+    report has the same numbers, bit for bit (scripts/compare_reports.py's comparison), and
+    only the deleted records were played again."""
     work = tmp_path / "resumed"
     shutil.copytree(quick_campaign, work)
-    contacts = sorted((work / "contacts").glob("*.json"))
-    for p in contacts[::2]:
-        p.unlink()
-        p.with_suffix(".npz").unlink()
+    lost = []
+    for sub in ("contacts", "validation"):
+        for p in sorted((work / sub).glob("*.json"))[::2]:
+            lost.append(p.relative_to(work))
+            p.unlink()
+            p.with_suffix(".npz").unlink(missing_ok=True)
+    kept = {p.relative_to(work): p.read_bytes()
+            for sub in ("contacts", "validation") for p in (work / sub).glob("*.json")}
     for stage in ("experiment", "identification", "validation"):
         (work / "stages" / f"{stage}.json").unlink()
-    rep = run_campaign(load_scenario(QUICK), work, resume=True)
+    rep = run_campaign(load_scenario(QUICK), work, resume=True, workers=1)
     first = json.loads((quick_campaign / "report.json").read_text())
+    assert first["run"]["workers"] == 2 and rep["run"]["workers"] == 1
+    same = subprocess.run([sys.executable, str(COMPARE), str(quick_campaign / "report.json"),
+                           str(work / "report.json")], capture_output=True, text=True)
+    assert same.returncode == 0, same.stdout[-3000:]
     for key in ("selection", "experiment", "identification", "validation", "recovery"):
         assert _numbers(rep[key]) == _numbers(first[key]), key
+    assert all((work / rel).read_bytes() == data for rel, data in kept.items())  # reused
+    assert all((work / rel).is_file() for rel in lost)  # played again
+    assert sum(rel.parts[0] == "validation" for rel in lost) >= 2
+
+
+def test_contacts_were_played_on_two_worker_processes(quick_campaign):
+    """Each process played a share of the session campaign (not this one, not just one)."""
+    pids = Counter(json.loads(p.read_text())["worker_pid"]
+                   for p in (quick_campaign / "contacts").glob("*.json"))
+    assert len(pids) == 2 and os.getpid() not in pids and min(pids.values()) >= 10
 
 
 def _numbers(d):

@@ -52,6 +52,8 @@ def test_roundtrip_json_improves_held_out_error_and_writes_urdfs(capsys, tmp_pat
     (["roundtrip", "--chains", "left", "--train", "5"],
      "5 postures give 15 equations for 58 base parameters; need at least 20 postures"),
     (["frobnicate"], "invalid choice: 'frobnicate'"),
+    (["campaign", str(QUICK), "--out", "unused", "--workers", "0"],
+     "argument --workers: expected a positive integer, got 0"),
 ])
 def test_bad_usage_exits_2_with_one_line_and_no_traceback(args, message):
     p = _run(*args)

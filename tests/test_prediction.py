@@ -17,6 +17,7 @@ from planecal.calib.design.exchange import addition_gains, largest_gain, refine
 from planecal.calib.design.prediction import predict_design, smallest_k_meeting, with_noise
 from planecal.calib.model.synthetic import contact_postures, encoder_readings
 from planecal.campaign.experiment import largest_gain as gain_chooser
+from planecal.campaign.experiment import next_ranked, replacements
 from planecal.models.geometric_errors import ErrorSigmas
 
 NOISE = NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.01)))
@@ -101,3 +102,28 @@ def test_replacement_is_the_largest_determinant_gain_by_brute_force():
     rest = np.setdiff1d(np.arange(info.n_candidates), tried - np.int64(1000))
     brute_all = [np.linalg.slogdet(M + info.G[j].T @ info.G[j])[1] for j in rest]
     assert pick == pool_idx[rest[int(np.argmax(brute_all))]]
+
+
+def test_a_replacement_batch_is_chosen_greedily_as_if_each_pick_succeeded():
+    """Replacements are played in parallel, so a batch cannot wait for its own results: each
+    pick is the largest gain over the successes plus the picks before it (brute force), never
+    a row already tried; the batch stops where the candidates run out."""
+    info = pool_information(("left",), "gls")
+    rng = np.random.default_rng(7)
+    pool_idx = np.arange(info.n_candidates) + 1000
+    local = rng.choice(info.n_candidates, 45, replace=False)
+    succeeded = [int(r) for r in pool_idx[local[:40]]]
+    tried = succeeded + [int(r) for r in pool_idx[local[40:]]]  # 5 failed
+    batch = replacements(gain_chooser(info, pool_idx), succeeded, tried, 3)
+    assert len(batch) == 3 == len(set(batch)) and not set(batch) & set(tried)
+    played = list(local[:40])
+    for k, pick in enumerate(batch):
+        rest = np.setdiff1d(np.arange(info.n_candidates),
+                            np.r_[local, np.array(batch[:k], dtype=int) - 1000])
+        M = info.matrix(played)
+        brute = [np.linalg.slogdet(M + info.G[j].T @ info.G[j])[1] for j in rest]
+        assert pick - 1000 == rest[int(np.argmax(brute))]
+        played.append(pick - 1000)
+    ranked = [int(r) for r in pool_idx]
+    last = replacements(next_ranked(ranked), [], ranked[:-2], 5)
+    assert last == ranked[-2:]
