@@ -17,7 +17,8 @@ import math
 import sys
 from pathlib import Path
 
-IGNORED = {"timings_s", "versions", "path", "seconds", "wall_s_per_contact", "cache", "run"}
+IGNORED = {"timings_s", "versions", "path", "seconds", "seconds_iroc", "cpu_seconds",
+           "wall_s_per_contact", "cache", "run"}
 """Keys whose values describe the run (time, machine, location, workers), not the campaign's
 result."""
 
