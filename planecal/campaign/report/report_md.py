@@ -193,9 +193,13 @@ def timings_section(r: dict) -> list[str]:
     rows = [[k, v] for k, v in t.items() if k not in ("total", "this_run")]
     rows += [["**total**", t.get("total")], ["this run (resumed stages are free)",
                                              t.get("this_run")]]
+    run = r.get("run") or {}
+    workers = (f" This run played its contacts and validation holds on {run['workers']} "
+               f"worker process(es) ({run.get('cpu_count')} cores).") if run else ""
     return (["## Timings", "",
              "Wall-clock seconds per stage (stages reused by `--resume` keep the time they "
-             "took when computed); the machine may have been shared, so these are noisy.", ""]
+             "took when computed); the machine may have been shared, so these are noisy."
+             + workers, ""]
             + table(["stage", "wall time [s]"], rows))
 
 
