@@ -93,8 +93,9 @@ class Campaign:
         seed: campaign seed (default: the scenario's).
         resume: reuse finished stages and contacts whose inputs are unchanged.
         progress: progress-bar factory (see `Progress`).
-        workers: processes that play the contacts and validation holds (default: the
-            machine's cores; 1: in this process). The results do not depend on it.
+        workers: processes that build the candidate pool (when not cached) and play the
+            contacts and validation holds (default: the machine's cores; 1: in this process).
+            The results do not depend on it.
     """
 
     def __init__(self, scenario: Scenario, out: str | Path, seed: int | None = None,
@@ -149,7 +150,7 @@ class Campaign:
 
         tick = self.progress("candidates", None)
         _, stats = build_pool(self.sc.candidates, self.work.path("pool"), self.bench,
-                              progress=False)
+                              workers=self.workers, progress=False)  # the same for any N
         tick(f"{stats.get('in_pool')} candidates ({stats.get('cache')})")
         return PoolResult(int(stats["in_pool"]),
                           {k: stats[k] for k in ("requested", "attempts", "acceptance_rate",

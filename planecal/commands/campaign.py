@@ -24,8 +24,9 @@ def add_parser(sub) -> None:
                    help="continue in DIR: reuse finished stages and contacts whose inputs are "
                         "unchanged")
     p.add_argument("--workers", type=positive_int, default=None, metavar="N",
-                   help="processes that play the contacts and validation holds (default: the "
-                        "machine's cores); the results are the same for any N")
+                   help="processes that build the candidate pool (when not cached) and play "
+                        "the contacts and validation holds (default: the machine's cores); the "
+                        "results are the same for any N")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--json", action="store_true", help="print report.json to stdout")
     p.set_defaults(run=run)
