@@ -7,9 +7,9 @@ it has the wanted number of successful contacts. Each contact starts from the st
 with its own encoder-noise stream (seeded by the campaign seed, the chain and the pool row), so
 a contact's numbers do not depend on the ones played before it nor on the process that played
 it: the results are the same for any number of workers, and an interrupted campaign resumed
-with ``--resume`` gives the same numbers as an uninterrupted one. Every finished contact is
-written at once, atomically: its summary (``contacts/<side>_<row>.json``) and its time series
-(``.npz``).
+with ``--resume`` gives the same numbers as an uninterrupted one. Every contact is written
+atomically as soon as it and those before it in its batch are done (so in a fixed order): its
+summary (``contacts/<side>_<row>.json``) and its time series (``.npz``).
 """
 
 from __future__ import annotations
@@ -86,8 +86,9 @@ def play_planned(players, planned: dict[str, list[int]], wanted: dict[str, int],
     wanted number, a batch of as many replacements as it misses, which ``choosers[side]``
     picks one after another as if each of them succeeded. What is played depends on the
     results of earlier batches only, never on the number of workers nor on the order in which
-    contacts finish. Each finished contact is written at once (records are reused by ``key``
-    when resumed). Returns every attempt's record, chain by chain in the order tried.
+    contacts finish. Each contact is written as soon as those before it in its batch are (records
+    are reused by ``key`` when resumed). Returns every attempt's record, chain by chain in the
+    order tried.
     """
     sides = list(planned)
     cap = {s: int(max_attempts_factor * wanted[s]) for s in sides}
@@ -128,7 +129,7 @@ def replacements(choose: Chooser, succeeded: list[int], tried: list[int], n: int
 def _play_batch(players, jobs: list[tuple[str, int, int]], n_batch: int, work: WorkDir,
                 seed: int, key: str) -> Iterator[dict]:
     """The records of ``jobs`` (side, row, rank) in their order: stored ones reused, the others
-    played on ``players`` (all at once) and written as they come."""
+    played on ``players`` (all queued at once) and written in that order as they come."""
     stored_recs = {(s, r): stored(work, f"contacts/{s}_{r:05d}.json", key) for s, r, _ in jobs}
     todo = [(s, r) for s, r, _ in jobs if stored_recs[(s, r)] is None]
     played = players.run([("contact", s, r, seed) for s, r in todo])
