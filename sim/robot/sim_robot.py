@@ -61,6 +61,10 @@ class SimRobot:
         self._enc_iq = np.array([self.planning.idx_q(n) for n in scene.joint_names])
         self._T_left_standing = pin.SE3(scene.bench.foot_in_world("left"))  # read-only use
         self._base_body = scene.model.body("base_link").id
+        # taken now, from the initial state: computed through the scene's state of the moment,
+        # its last bits would depend on what the robot did first (so on how contacts are spread
+        # over worker processes)
+        self.support_polygon()
 
     def support_polygon(self) -> np.ndarray:
         """(k, 2) support polygon of the standing feet in the world [m] (cached)."""
