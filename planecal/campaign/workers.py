@@ -86,10 +86,6 @@ class _Player:
     def __init__(self, spec: RobotSpec):
         self.spec = spec
         self.robot = build_robot(spec.experiment, spec.bench, GeometricErrors(spec.truth))
-        # The feet's support polygon is cached on first use, computed through the scene's
-        # state of that moment: taken there, it differed in its last bits with the contact that
-        # came first (so with the number of workers). Taken now, from the initial state.
-        self.robot.support_polygon()
         self.chains = None
 
     def contact(self, side: str, row: int, seed: int) -> dict:
