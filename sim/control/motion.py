@@ -82,12 +82,17 @@ class MotionLimits:
             included: the true joints sit up to 1.5 deg (3 sigma) off the nominal ones, and a
             transfer pose 14-22 mrad from the wrist's limits ran the true joint into its stop
             (an impulse that threw the centre of pressure 100 mm in 24 ms).
+        descent_body_rad: largest difference [rad] of a leg or torso joint (or the base)
+            between the transfer posture and the goal: the descent pulls the body to the goal's
+            at 3/s, too fast for that much (2 of 13 such contacts in a quick campaign tipped the
+            centre of pressure out of the feet there, none of 49 below 0.21 rad).
     """
 
     clearance_m: float = 0.005
     cop_margin_m: float = 0.035
     hand_table_clearance_m: float = 0.07
     joint_margin_rad: float = 0.03
+    descent_body_rad: float = 0.3
 
 
 @dataclass(frozen=True)
@@ -224,25 +229,41 @@ class MotionPlanner:
     def transfer_posture(self, side: str, q_goal: np.ndarray):
         """The posture with the hand above the goal along the table normal, at the transfer
         height (lower when the arm cannot reach higher), from the goal's IK branch; or the
-        rejection (reason, detail)."""
+        rejection (reason, detail). The arm alone lifts the hand where it can: the descent is
+        then an arm motion, with the body and the CoM where the goal has them (a whole-body
+        transfer pose left the body to be pulled to the goal's during the descent, and two
+        contacts in 59 tipped the centre of pressure out of the feet there)."""
         T_goal = self.planning.contact_pose(q_goal, side)
         n = self.planning.bench.table.plane_in_world()[:3, 2]
         o = self.o
+        arm_only = self.ik.active_indices(side, get_chain(side).arm_joints)
         with self.ik.admitting(q_goal, com_margin_m=0.0):
-            for fraction in (1.0, 0.75, 0.5):
-                height = max(o.approach_height_m, fraction * o.transfer_height_m)
-                T = T_goal.copy()
-                T[:3, 3] += height * n
-                sol = self.ik.solve(side, T, q_goal, tol_m=TRANSFER_TOL[0],
-                                    tol_rad=TRANSFER_TOL[1])
-                if sol.converged and self.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
-                    return sol.q
+            for active in (arm_only, None):
+                for fraction in (1.0, 0.75, 0.5):
+                    height = max(o.approach_height_m, fraction * o.transfer_height_m)
+                    T = T_goal.copy()
+                    T[:3, 3] += height * n
+                    sol = self.ik.solve(side, T, q_goal, tol_m=TRANSFER_TOL[0],
+                                        tol_rad=TRANSFER_TOL[1], active=active)
+                    if sol.converged and self.ik.torque_ratio(sol.q, side) <= MAX_TORQUE_RATIO:
+                        gap = self._body_gap(sol.q, q_goal)
+                        if gap <= self.limits.descent_body_rad:
+                            return sol.q
+                        return ("motion_unreachable", f"the transfer pose needs the body "
+                                                      f"{gap:.2f} rad from the goal's (> "
+                                                      f"{self.limits.descent_body_rad})")
         if not sol.converged:
             return ("motion_unreachable", f"no transfer pose {1e3 * height:.0f} mm above the "
                                           f"goal (error {1e3 * sol.position_error_m:.2f} mm)")
         return ("motion_torque", f"the transfer pose needs "
                                  f"{100 * self.ik.torque_ratio(sol.q, side):.0f} % of an arm "
                                  f"joint's effort limit")
+
+    def _body_gap(self, q: np.ndarray, q_goal: np.ndarray) -> float:
+        r = self.planning
+        body = np.r_[np.arange(6), [r.idx_v(j) for j in r.joint_names
+                                    if classify_joint(j).role in ("leg", "torso")]]
+        return float(np.abs(pin.difference(r.model, q, q_goal)[body]).max())
 
     def _via(self, route: str, side: str, q_start: np.ndarray, q_transfer: np.ndarray
              ) -> list[np.ndarray]:
