@@ -166,14 +166,24 @@ def stand_seeded(robot, seed: np.random.SeedSequence) -> None:
 
 
 def summarise(contacts: list[dict]) -> dict:
-    """``attempted``, ``succeeded``, ``failures`` by reason, and what the truth says of them."""
+    """``attempted``, ``succeeded``, ``failures`` by reason, and what the truth says of them.
+
+    ``not_played`` counts the attempts whose motion was not certified (``motion_*``: nothing
+    moved; none when the pool was certified with the same limits), ``played_failures`` the
+    failures of certified motions by reason: what the certificate cannot see (the true
+    geometry, compliance, contact dynamics, noise)."""
     ok = [c for c in contacts if c["success"]]
     truth = [c["truth"] for c in ok if c.get("truth")]
     false3 = sum(1 for t in truth if not t["three_point"])
     true3 = [t for t in truth if t["three_point"]]
+    failed = [c for c in contacts if not c["success"]]
+    played = [c for c in failed if not c["reason"].startswith("motion_")]
     return {
         "attempted": len(contacts), "succeeded": len(ok),
-        "failures": dict(Counter(c["reason"] for c in contacts if not c["success"])),
+        "failures": dict(Counter(c["reason"] for c in failed)),
+        "not_played": len(failed) - len(played),
+        "played_failures": dict(Counter(c["reason"] for c in played)),
+        "true_three_point": len(true3),
         "per_chain": {s: {"attempted": sum(c["side"] == s for c in contacts),
                           "succeeded": sum(c["side"] == s for c in ok)}
                       for s in dict.fromkeys(c["side"] for c in contacts)},

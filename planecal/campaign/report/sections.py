@@ -90,11 +90,17 @@ def experiment_section(folder: Path, r: dict) -> list[str]:
             for side, c in (e.get("per_chain") or {}).items()]
     rows.append(["**all**", e.get("attempted"), e.get("succeeded"),
                  pct(e["succeeded"] / e["attempted"]) if e.get("attempted") else MISSING])
-    out += ["Each chain plays its candidates in IROC order on the true robot (admittance "
-            "contact, three fingertips on the table); a failed contact is replaced by the next "
-            "ranked candidate.", ""]
+    out += ["Each chain plays its selected candidates on the true robot, each along the motion "
+            "the candidate pool certified (clearances, centre of pressure, joint limits and "
+            "torques along the timed path), then an admittance contact with three fingertips on "
+            "the table; failed contacts are replaced by the untried candidates of largest "
+            "information gain (or the next ranked ones).", ""]
     out += table(["chain", "attempted [-]", "succeeded [-]", "success rate"], rows)
     fails = e.get("failures") or {}
+    if e.get("not_played") is not None:
+        out += [f"{e['not_played']} attempts had no certified motion and were not played; "
+                f"the certified motions that failed in play: "
+                f"{e.get('played_failures') or 'none'}.", ""]
     if fails:
         out += table(["failure", "count [-]", "meaning"],
                      [[k, v, REASONS.get(k, "")] for k, v in fails.items()])
