@@ -447,18 +447,20 @@ class MotionPlanner:
 
     def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict
                         ) -> tuple[str, str] | None:
-        """At the goal under the target contact force (the table pushes the hand up)."""
+        """At the goal, free (a validation hold, the instant before the touch) and under the
+        target contact force (the table pushes the hand up)."""
         r = self.planning
         zero = np.zeros(r.nv)
         tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
         f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
-        w = g - np.r_[f, np.cross(p_hand, f)]
-        p = np.array([-w[4] / w[2], w[3] / w[2]])
-        m = polygon_margin_m(self.support, p)
-        worst["cop"] = min(worst["cop"], m)
-        if m < self.limits.cop_margin_m:
-            return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
-                                      f"at the goal under {self.o.target_force_n:.0f} N")
+        for w, label in ((g, "free"), (g - np.r_[f, np.cross(p_hand, f)],
+                                       f"under {self.o.target_force_n:.0f} N")):
+            p = np.array([-w[4] / w[2], w[3] / w[2]])
+            m = polygon_margin_m(self.support, p)
+            worst["cop"] = min(worst["cop"], m)
+            if m < self.limits.cop_margin_m:
+                return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
+                                          f"at the goal, {label}")
         return None
