@@ -42,8 +42,8 @@ TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 WAYPOINT_S = 0.05
 """Spacing [s] of the sole-projected waypoints of joint motions (played linearly between)."""
-PROJECT_ITERATIONS = 6
-"""Sole-projection iterations per waypoint (from the last waypoint: ~1e-10 m in 3-6)."""
+PROJECT_ITERATIONS = 8
+"""Sole-projection iterations per waypoint (the certificate bounds what is left)."""
 MAX_SOLE_ERROR_M = 1e-5
 """Largest sole error [m, rad] a certified motion's waypoints may leave (the welds absorb ~um)."""
 CHECK_PER_WAYPOINT = 2
@@ -138,10 +138,30 @@ class ContactMotion:
     waypoints: tuple[np.ndarray, ...]
     durations_s: tuple[float, ...]
     check: MotionCheck
+    q_start: np.ndarray | None = None
+    """The stance the plan starts from."""
 
     @property
     def duration_s(self) -> float:
         return float(sum(self.durations_s))
+
+    def played_from(self, model, q_ref: np.ndarray) -> ContactMotion:
+        """The plan as the robot plays it from its own stance ``q_ref``: every posture moved by
+        the stance's offset from the planned one. The controller closes its legs on the
+        encoders (`SimRobot.track_closure`), and its model then puts the base tens of mm from
+        the nominal stance (43 mm on one truth) while the true CoM stays within ~10 mm of the
+        plan's; played unshifted, the legs took that offset on the way and the descent pulled
+        the body 40 mm back to the goal's base, out of the feet at the heel."""
+        if self.q_start is None:
+            return self
+        offset = pin.difference(model, self.q_start, q_ref)
+
+        def moved(q):
+            return pin.integrate(model, q, offset)
+
+        return ContactMotion(self.side, moved(self.q_goal), moved(self.q_transfer),
+                             tuple(moved(q) for q in self.waypoints), self.durations_s,
+                             self.check, q_ref.copy())
 
 
 def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: np.ndarray,
@@ -175,10 +195,12 @@ def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
                   duration_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
     """The played form of a min-jerk joint motion: waypoint times [s] and the postures there,
     projected on the held soles (the reference is interpolated linearly between them). Each
-    projection starts from the last waypoint's base and legs, within the joint limits alone
-    (not the IK's comfort bounds): from the interpolated legs and against the hip-roll comfort
-    bound, 3 iterations once left a 4 mm sole error and a 0.53 rad leg jump at one waypoint (a
-    2 cm jump of the base that threw the centre of pressure out of the feet)."""
+    projection starts from the interpolated posture and stays within the joint limits alone
+    (not the IK's comfort bounds: against the hip-roll comfort bound, 3 iterations once left a
+    4 mm sole error and a 0.53 rad leg jump at one waypoint). Not from the last waypoint: the
+    soles leave the base 6 free dimensions, and a projection continued from the last waypoint
+    drifts along them with the start, so the played path (from the robot's closed stance) ended
+    38 mm of base away from the certified one."""
     model = ik.robot.model
     n_way = max(1, int(np.ceil(duration_s / WAYPOINT_S)))
     times = np.linspace(0.0, duration_s, n_way + 1)
@@ -186,7 +208,7 @@ def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
     for t in times[1:]:
         way.append(ik.project(pin.interpolate(model, q_start, q_target,
                                               min_jerk(t / duration_s)),
-                              iterations=PROJECT_ITERATIONS, start=way[-1], comfort=False))
+                              iterations=PROJECT_ITERATIONS, comfort=False))
     return times, way
 
 
@@ -324,7 +346,7 @@ class MotionPlanner:
                                       route, w)
                 if check.ok:
                     return ContactMotion(side, q_goal.copy(), q_transfer, tuple(way),
-                                         tuple(durations), check)
+                                         tuple(durations), check, q_start.copy())
                 first = first or check
         return first
 
