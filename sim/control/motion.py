@@ -251,16 +251,19 @@ class MotionPlanner:
     def transfer_posture(self, side: str, q_goal: np.ndarray):
         """The posture with the hand above the goal along the table normal, at the transfer
         height (lower when the arm cannot reach higher), from the goal's IK branch; or the
-        rejection (reason, detail). The arm alone lifts the hand where it can: the descent is
-        then an arm motion, with the body and the CoM where the goal has them (a whole-body
-        transfer pose left the body to be pulled to the goal's during the descent, and two
-        contacts in 59 tipped the centre of pressure out of the feet there)."""
+        rejection (reason, detail). The arm alone lifts the hand where it can (else the arm and
+        the torso, else the whole body): the descent is then an arm motion, with the body and
+        the CoM where the goal has them (a whole-body transfer pose left the body to be pulled
+        to the goal's during the descent, and two contacts in 59 tipped the centre of pressure
+        out of the feet there)."""
         T_goal = self.planning.contact_pose(q_goal, side)
         n = self.planning.bench.table.plane_in_world()[:3, 2]
         o = self.o
-        arm_only = self.ik.active_indices(side, get_chain(side).arm_joints)
+        arm = get_chain(side).arm_joints
+        arm_only = self.ik.active_indices(side, arm)
+        arm_torso = self.ik.active_indices(side, (*TORSO_JOINTS, *arm))
         with self.ik.admitting(q_goal, com_margin_m=0.0):
-            for active in (arm_only, None):
+            for active in (arm_only, arm_torso, None):
                 for fraction in (1.0, 0.75, 0.5):
                     height = max(o.approach_height_m, fraction * o.transfer_height_m)
                     T = T_goal.copy()
@@ -271,9 +274,10 @@ class MotionPlanner:
                         gap = self._body_gap(sol.q, q_goal)
                         if gap <= self.limits.descent_body_rad:
                             return sol.q
-                        return ("motion_unreachable", f"the transfer pose needs the body "
-                                                      f"{gap:.2f} rad from the goal's (> "
-                                                      f"{self.limits.descent_body_rad})")
+                        if active is None:
+                            return ("motion_unreachable", f"the transfer pose needs the body "
+                                                          f"{gap:.2f} rad from the goal's (> "
+                                                          f"{self.limits.descent_body_rad})")
         if not sol.converged:
             return ("motion_unreachable", f"no transfer pose {1e3 * height:.0f} mm above the "
                                           f"goal (error {1e3 * sol.position_error_m:.2f} mm)")

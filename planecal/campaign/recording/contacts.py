@@ -45,7 +45,9 @@ class LoggedContact:
         index: its row on the ``contact`` timeline (play order among the logged ones).
         key: ``<side>_<row>``, its files' name in contacts/.
         side: the chain that played it.
-        record_s: the recorded instant on sim_time [s]: the middle of its recording window (its
+        record_s: the recorded instant on sim_time [s]: the middle sample of its recording window
+            (a sample's time: the window's mean time is no multiple of a microsecond, which the
+            Arrow reader of the recording refuses to convert) (its
             last sample if it never recorded).
         end_s: its last sample on sim_time [s].
         touching: (3,) whether each fingertip touched the true table (its json's truth).
@@ -105,7 +107,8 @@ class ContactLog:
             truth = _truth(root / "contacts" / f"{key}.json")
             self.contacts.append(LoggedContact(
                 len(self.contacts), key, c["side"],
-                offset + (t[window].mean() if window.any() else t[-1]), offset + t[-1],
+                offset + (t[window][window.sum() // 2] if window.any() else t[-1]),
+                offset + t[-1],
                 tuple(bool(b) for b in truth.get("touching") or (False,) * 3),
                 tuple(float(f) for f in truth.get("fingertip_force_n") or (0.0,) * 3)))
             starts.append(offset + t[0])
