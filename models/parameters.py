@@ -20,7 +20,8 @@ from planecal.models import get_chain
 PLACEMENT_COMPONENTS = ("px", "py", "pz", "phix", "phiy", "phiz")
 PLANE_COMPONENTS = ("z", "roll", "pitch")
 UNITS = {"px": "m", "py": "m", "pz": "m", "phix": "rad", "phiy": "rad", "phiz": "rad",
-         "z": "m", "roll": "rad", "pitch": "rad"}
+         "z": "m", "roll": "rad", "pitch": "rad", "compliance": "rad/(N m)"}
+"""Unit of each component; ``compliance`` is an elastic chain's (`planecal.calib.model.elastic`)."""
 
 
 def chain_parameter_names(side: str) -> tuple[str, ...]:
@@ -49,14 +50,19 @@ class ParameterSpace:
     Attributes:
         chains: chain sides in order.
         names: the parameter names, chain by chain, a shared one where it first appears.
+        extra: per chain, names it has beyond its 108 geometric ones (an elastic chain's
+            compliances), as (side, names) pairs; they follow that chain's geometric names.
     """
 
     chains: tuple[str, ...]
     names: tuple[str, ...]
+    extra: tuple[tuple[str, tuple[str, ...]], ...] = ()
 
     @classmethod
-    def for_chains(cls, chains: Sequence[str]) -> ParameterSpace:
+    def for_chains(cls, chains: Sequence[str],
+                   extra: dict[str, Sequence[str]] | None = None) -> ParameterSpace:
         chains = tuple(chains)
+        extra = {s: tuple(v) for s, v in (extra or {}).items() if v}
         if not chains:
             raise InvalidName("chain", "", ("left", "right"))
         if len(set(chains)) != len(chains):
@@ -64,11 +70,11 @@ class ParameterSpace:
         names: list[str] = []
         seen: set[str] = set()
         for side in chains:
-            for n in chain_parameter_names(side):
+            for n in chain_parameter_names(side) + extra.get(side, ()):
                 if n not in seen:
                     seen.add(n)
                     names.append(n)
-        return cls(chains, tuple(names))
+        return cls(chains, tuple(names), tuple((s, extra[s]) for s in chains if s in extra))
 
     @property
     def size(self) -> int:
@@ -81,10 +87,12 @@ class ParameterSpace:
             raise InvalidName("parameter", name, self.names) from None
 
     def chain_columns(self, side: str) -> np.ndarray:
-        """Indices into `names` of the 108 parameters of chain ``side``, in chain order."""
+        """Indices into `names` of the 108 parameters of chain ``side`` (then its extra ones), in
+        chain order."""
         if side not in self.chains:
             raise InvalidName("chain", side, self.chains)
-        return np.array([self._index[n] for n in chain_parameter_names(side)])
+        own = chain_parameter_names(side) + dict(self.extra).get(side, ())
+        return np.array([self._index[n] for n in own])
 
     @property
     def _index(self) -> dict[str, int]:

@@ -66,6 +66,8 @@ class CalibrationResult:
         cost_history: 0.5 * weighted sum of squares after each iteration (first = start).
         chi2_per_dof: weighted residual sum of squares / (rows - N_b) (~1 when the noise model
             is right; only meaningful for "gls" with a known noise model).
+        compliance: elastic models: each compliance parameter's remapped value [rad/(N m)]
+            (not geometric, so not in ``errors``); empty for a geometric model.
     """
 
     base: BaseParameters
@@ -81,6 +83,7 @@ class CalibrationResult:
     weighting: Weighting
     cost_history: list[float] = field(default_factory=list)
     chi2_per_dof: float = float("nan")
+    compliance: dict[str, float] = field(default_factory=dict)
 
     @property
     def std(self) -> np.ndarray:
@@ -107,6 +110,7 @@ class CalibrationResult:
                 for n, e, v, s in zip(self.base.names, self.base.expressions(), self.xb, self.std)
             ],
             "errors": self.errors.to_json_dict(),
+            "compliance_rad_per_nm": dict(self.compliance),
         }
 
 
@@ -199,11 +203,28 @@ def solve(problem: IdentificationProblem, max_iterations: int = 100, xtol: float
     sv = np.linalg.svd(lm.J, compute_uv=False)
     return CalibrationResult(
         base=base, xb=lm.xb, covariance=cov,
-        errors=GeometricErrors.from_vector(model.space, base.to_full(lm.xb)),
+        errors=geometric_errors(model.space, base.to_full(lm.xb)),
         residuals_before=_per_chain_stats(st0), residuals_after=_per_chain_stats(lm.aux),
         condition_number=float(sv[0] / sv[-1]), iterations=lm.iterations,
         converged=lm.converged, reason=lm.reason, weighting=problem.weighting,
-        cost_history=lm.history, chi2_per_dof=chi2)
+        cost_history=lm.history, chi2_per_dof=chi2,
+        compliance=compliance_values(model.space, base.to_full(lm.xb)))
+
+
+def geometric_errors(space, x: np.ndarray) -> GeometricErrors:
+    """The geometric part of a full parameter vector (an elastic model's compliances left out:
+    a URDF cannot hold them)."""
+    return GeometricErrors({n: v for n, v in zip(space.names, np.asarray(x, float))
+                            if not is_compliance(n)})
+
+
+def compliance_values(space, x: np.ndarray) -> dict[str, float]:
+    """Compliance parameter -> value [rad/(N m)] of a full parameter vector."""
+    return {n: float(v) for n, v in zip(space.names, np.asarray(x, float)) if is_compliance(n)}
+
+
+def is_compliance(name: str) -> bool:
+    return name.rsplit(".", 1)[-1] == "compliance"
 
 
 def _levenberg_marquardt(problem, whiten, xb, max_iterations, tol, callback, it0=0) -> LMResult:

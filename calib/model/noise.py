@@ -30,14 +30,20 @@ class NoiseModel:
         encoder_resolution_rad: encoder quantisation step [rad] (adds step^2 / 12 variance).
         contact_sigma: extra noise of the contact itself (z [m], roll [rad], pitch [rad]), e.g.
             contact compliance; independent of the encoders.
+        wrench_sigma_n: ankle F/T force noise per component [N] (elastic models only: their
+            postures carry the ankle wrench after the 15 joints).
+        wrench_sigma_nm: ankle F/T moment noise per component [N m].
     """
 
     encoder_sigma_rad: float = 0.0
     encoder_resolution_rad: float = 0.0
     contact_sigma: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    wrench_sigma_n: float = 0.0
+    wrench_sigma_nm: float = 0.0
 
     def __post_init__(self):
-        vals = (self.encoder_sigma_rad, self.encoder_resolution_rad, *self.contact_sigma)
+        vals = (self.encoder_sigma_rad, self.encoder_resolution_rad, *self.contact_sigma,
+                self.wrench_sigma_n, self.wrench_sigma_nm)
         if len(self.contact_sigma) != 3 or any((not np.isfinite(v)) or v < 0 for v in vals):
             raise PlanecalError("noise standard deviations must be finite and >= 0, and "
                                 f"contact_sigma has 3 values (z, roll, pitch); got {vals}")
@@ -52,9 +58,22 @@ class NoiseModel:
         """True when the model gives an absolute noise level (covariances need no rescaling)."""
         return self.joint_variance > 0 or any(s > 0 for s in self.contact_sigma)
 
+    def input_variances(self, n_inputs: int) -> np.ndarray:
+        """Variance of each posture input: 15 joints [rad^2], then (elastic) 3 forces [N^2]
+        and 3 moments [N^2 m^2]."""
+        if n_inputs not in (15, 21):
+            raise PlanecalError(f"postures have 15 joints (21 with the ankle wrench); got "
+                                f"{n_inputs} inputs")
+        v = [self.joint_variance] * 15
+        if n_inputs == 21:
+            v += [self.wrench_sigma_n ** 2] * 3 + [self.wrench_sigma_nm ** 2] * 3
+        return np.array(v)
+
     def covariances(self, J_q: np.ndarray) -> np.ndarray:
-        """(M, 3, 3) covariance of each posture's measurement from its (M, 3, 15) J_q."""
-        S = self.joint_variance * np.einsum("mij,mkj->mik", J_q, J_q)
+        """(M, 3, 3) covariance of each posture's measurement from its (M, 3, nq) J_q: the
+        encoders' (and with an ankle wrench, the F/T sensor's) noise propagated."""
+        v = self.input_variances(J_q.shape[-1])
+        S = np.einsum("mij,j,mkj->mik", J_q, v, J_q)
         S += np.diag(np.square(self.contact_sigma))[None]
         return S
 

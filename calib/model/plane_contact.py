@@ -27,7 +27,8 @@ class Stacked(NamedTuple):
     J_x: np.ndarray | None
     """(3M, Np) Jacobian in the full parameter vector; rows follow ``y.ravel()``."""
     J_q: np.ndarray | None
-    """(M, 3, 15) Jacobian in each posture's chain joints."""
+    """(M, 3, nq) Jacobian in each posture's inputs: the 15 chain joints (then, for elastic
+    chains, the 6 ankle-wrench components)."""
 
 
 class PlaneContactModel:
@@ -41,7 +42,9 @@ class PlaneContactModel:
         if not chains:
             raise PlanecalError("a plane-contact model needs at least one chain")
         self.chains = dict(chains)
-        self.space = ParameterSpace.for_chains(list(self.chains))
+        self.space = ParameterSpace.for_chains(
+            list(self.chains), {s: getattr(cm, "extra_parameter_names", ())
+                                for s, cm in self.chains.items()})
         self._cols = {s: self.space.chain_columns(s) for s in self.chains}
 
     def chain(self, side: str) -> ChainModel:

@@ -3,6 +3,9 @@
 Each posture starts from a uniform in-limit joint draw and is projected onto the true contact
 manifold ``f_true(q) = 0`` (3 equations, 15 joints) by damped Gauss-Newton, so that the true model
 reads exactly zero, as a real 3-point contact would. Encoder noise is then added.
+
+An elastic model's postures also carry an ankle wrench (`planecal.calib.model.elastic`): each
+draw gets one from `synthetic_wrenches` and keeps it while its joints are projected.
 """
 
 from __future__ import annotations
@@ -22,25 +25,40 @@ def contact_postures(true_model: ChainModel, theta_true: np.ndarray, n: int,
     lim = joint_limits(true_model.model)
     lo = np.array([lim[j][0] for j in true_model.joint_names])
     hi = np.array([lim[j][1] for j in true_model.joint_names])
+    nj = len(lo)
     out: list[np.ndarray] = []
     max_tries = max_tries or 20 * n
     tries = 0
     while len(out) < n and tries < max_tries:
         batch = int(1.5 * (n - len(out))) + 8
         Q = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), size=(batch, len(lo)))
+        if true_model.nq > nj:  # elastic: a load per posture, held while the joints move
+            Q = np.hstack([Q, synthetic_wrenches(batch, rng)])
         tries += batch
         for _ in range(30):  # Gauss-Newton with minimum-norm steps, projected on the limits
             ev = true_model.evaluate(Q, theta_true)
             if np.abs(ev.y).max() < tol:
                 break
-            JJt = np.einsum("nij,nkj->nik", ev.dy_dq, ev.dy_dq) + 1e-12 * np.eye(3)
-            step = np.einsum("nji,nj->ni", ev.dy_dq, np.linalg.solve(JJt, ev.y[..., None])[..., 0])
-            Q = np.clip(Q - step, lo, hi)
+            Jq = ev.dy_dq[:, :, :nj]
+            JJt = np.einsum("nij,nkj->nik", Jq, Jq) + 1e-12 * np.eye(3)
+            step = np.einsum("nji,nj->ni", Jq, np.linalg.solve(JJt, ev.y[..., None])[..., 0])
+            Q[:, :nj] = np.clip(Q[:, :nj] - step, lo, hi)
         y = true_model.measure(Q, theta_true)
         out.extend(Q[np.abs(y).max(axis=1) < tol])
     if len(out) < n:
         raise PlanecalError(f"only {len(out)} of {n} synthetic contacts converged in {tries} tries")
     return np.array(out[:n])
+
+
+def synthetic_wrenches(n: int, seed: int | np.random.Generator = 0) -> np.ndarray:
+    """(n, 6) ankle wrenches [N, N m] in the sole frame, of a standing TALOS's magnitudes:
+    vertical force 250-650 N (its 90 kg between two feet, shifted by the reach), horizontal
+    forces of 20 N and moments of 15 N m (std). Random, not in static equilibrium with the
+    posture: the model takes the wrench as measured, so any load spread identifies."""
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    W = rng.normal(0.0, 1.0, size=(n, 6)) * np.array([20.0, 20.0, 0.0, 15.0, 15.0, 5.0])
+    W[:, 2] = rng.uniform(250.0, 650.0, size=n)
+    return W
 
 
 def encoder_readings(Q: np.ndarray, sigma_rad: float, resolution_rad: float = 0.0,

@@ -1,0 +1,247 @@
+"""Elasto-geometric chain model: FK against MuJoCo's flexible scene, the deflection at static
+equilibrium against MuJoCo's passive hinges, Jacobians against finite differences, exact
+recovery of injected compliances, the gravity-only load rule and compliance.json."""
+
+from __future__ import annotations
+
+import json
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+from _sim_state import chain_q, random_state
+
+from planecal import calib, sim
+from planecal.calib.model.elastic import (
+    ElasticChainModel,
+    build_elastic_model,
+    compliant_axes,
+    with_wrenches,
+    write_compliance,
+)
+from planecal.calib.model.loads import gravity_ankle_wrench
+from planecal.calib.model.synthetic import synthetic_wrenches
+from planecal.errors import PlanecalError
+from planecal.models import get_chain, load_pinocchio_model
+from planecal.models.lie import inverse
+from planecal.sim.world.ground_truth import body_pose, site_pose, sole_wrench
+
+K_NM_PER_RAD = 2200.0
+SIDES = ("left", "right")
+
+
+@pytest.fixture(scope="module")
+def flex_scene(truth):
+    flex = sim.SceneOptions(hip_flex_stiffness_nm_per_rad=K_NM_PER_RAD)
+    return sim.build_scene(truth, options=flex)
+
+
+@pytest.fixture(scope="module")
+def elastic(bench):
+    return build_elastic_model(bench)
+
+
+def _theta(truth, side, c=(0.0, 0.0)):
+    return np.r_[truth.chain_theta(side), c]
+
+
+def _hinges(scene, side):
+    return [scene.model.joint(f"{side}_hip_flex_{a}").qposadr[0] for a in ("y", "x")]
+
+
+@pytest.mark.parametrize("side", SIDES)
+def test_fk_with_the_passive_hinge_angles_is_mujocos_flexible_scene(flex_scene, truth, elastic,
+                                                                   bench, side):
+    """Random states with random hip bends (20 mrad): foot -> contact equals MuJoCo's to 1e-9;
+    with zero compliance the elastic model is the rigid one."""
+    sc, cm, rng = flex_scene, elastic.chains[side], np.random.default_rng(7)
+    rigid = calib.ChainModel(side, bench.plane_in_foot(side), bench.contact_in_tool(side))
+    chain = get_chain(side)
+    for _ in range(4):
+        random_state(sc, rng)
+        bend = rng.normal(0.0, 0.02, size=2)
+        sc.data.qpos[_hinges(sc, side)] = bend
+        mujoco.mj_kinematics(sc.model, sc.data)
+        T_mj = inverse(body_pose(sc, chain.foot_frame)) @ site_pose(sc, chain.contact_frame)
+        u = with_wrenches(chain_q(sc, side), synthetic_wrenches(1, rng))
+        T = cm.foot_to_contact_deflected(u, _theta(truth, side), bend)
+        assert np.abs(T - T_mj).max() < 1e-9
+        T0 = rigid.foot_to_contact(u[0, :15], truth.chain_theta(side))
+        assert np.abs(cm.foot_to_contact(u, _theta(truth, side)) - T0).max() < 1e-12
+    assert np.abs(T - cm.foot_to_contact(u, _theta(truth, side))).max() > 1e-3
+
+
+def test_deflection_from_the_ankle_wrench_is_mujocos_hinge_angle_at_equilibrium(flex_scene,
+                                                                               truth, bench):
+    """Standing at rest (6 s settled), the deflection c tau predicted from the noise-free ankle
+    wrench and the leg's own gravity equals each passive hinge angle to 1e-6 rad (measured:
+    ~1e-12); without the leg's gravity it would not."""
+    rb = sim.SimRobot(flex_scene)
+    rb.stand()
+    rb.step(3000)
+    sc = flex_scene
+    mujoco.mj_forward(sc.model, sc.data)
+    c = np.full(2, 1.0 / K_NM_PER_RAD)
+    for side in SIDES:
+        f, m = sole_wrench(sc, side)
+        g = body_pose(sc, get_chain(side).foot_frame)[:3, :3].T @ sc.model.opt.gravity
+        cm = ElasticChainModel(side, bench.plane_in_foot(side), bench.contact_in_tool(side),
+                               gravity_in_foot=g)
+        u = with_wrenches(chain_q(sc, side), np.r_[f, m])
+        hinge = sc.data.qpos[_hinges(sc, side)]
+        assert np.abs(hinge).min() > 5e-5 and np.abs(hinge).max() > 1e-3
+        assert np.abs(cm.deflections(u, _theta(truth, side, c))[0] - hinge).max() < 1e-6
+        weightless = ElasticChainModel(side, bench.plane_in_foot(side),
+                                       bench.contact_in_tool(side), gravity_in_foot=np.zeros(3))
+        assert np.abs(weightless.deflections(u, _theta(truth, side, c))[0] - hinge).max() > 1e-4
+
+
+def _fd(fun, x, cols, h):
+    out = []
+    for j in cols:
+        e = np.zeros_like(x)
+        e[j] = h
+        out.append((fun(x + e) - fun(x - e)) / (2 * h))
+    return np.stack(out, axis=-1)
+
+
+def test_jacobians_in_compliance_geometry_joints_and_wrench_match_finite_differences(elastic,
+                                                                                     truth):
+    """Analytic (CasADi) Jacobians against central differences at realistic loads and a soft
+    hip (1/2200 rad/(N m)): compliance columns, hip placement columns, joints, wrench."""
+    cm, rng = elastic.chains["left"], np.random.default_rng(3)
+    th = _theta(truth, "left", (1 / K_NM_PER_RAD, 1 / 5000))
+    U = calib.contact_postures(cm, th, 4, rng)
+    ev = cm.evaluate(U, th)
+    n = cm.ntheta
+    cols = [n - 2, n - 1] + [cm.parameter_names.index(f"leg_left_1_joint.{c}")
+                             for c in ("phix", "phiy", "pz")]
+    for i, u in enumerate(U):
+        J = _fd(lambda t, u=u: cm.measure(u, t)[0], th, cols, 1e-8)
+        assert np.allclose(ev.dy_dtheta[i][:, cols], J, rtol=1e-5, atol=1e-6)
+        Ju = _fd(lambda v: cm.measure(v, th)[0], u, range(21), 1e-6)
+        assert np.allclose(ev.dy_dq[i], Ju, rtol=1e-5, atol=1e-8)
+    assert np.abs(ev.dy_dtheta[:, :, n - 2:]).max() > 10.0  # m per rad/(N m): a live column
+
+
+@pytest.fixture(scope="module")
+def left_elastic(bench):
+    m = build_elastic_model(bench, ("left",))
+    return m, calib.analyse(m, seed=1)
+
+
+def test_compliances_are_base_parameters(left_elastic):
+    """Under loads that vary from posture to posture each compliance is its own base
+    parameter: 58 geometric + 2 (a constant load would make it one more hip rotation)."""
+    m, base = left_elastic
+    assert base.n_base == 58 + 2
+    idx = [m.space.index(n) for n in m.chains["left"].compliance_names]
+    assert set(idx) <= set(base.independent.tolist())
+    for i in idx:  # grouped with nothing
+        row = base.A[list(base.independent).index(i)]
+        assert np.count_nonzero(row) == 1
+
+
+def test_noise_free_synthetic_contacts_recover_the_compliance(left_elastic):
+    """Exact contacts of an elastic truth (hips at 2200 and 5000 N m/rad, geometric errors in
+    base form): compliances to 1e-6 relative, residual ~ 0."""
+    m, base = left_elastic
+    x = calib.GeometricErrors.sample(21).vector(m.space)
+    cols = [m.space.index(n) for n in m.chains["left"].compliance_names]
+    x[cols] = [1 / K_NM_PER_RAD, 1 / 5000]
+    xb_true = base.from_full(x)
+    truth = base.to_full(xb_true)
+    P = {"left": calib.contact_postures(m.chains["left"], truth, 45, seed=2)}
+    res = calib.solve(calib.build_identification_problem(m, P, base=base))
+    assert res.converged
+    got = np.array([res.compliance[m.space.names[i]] for i in cols])
+    assert np.abs(got / x[cols] - 1).max() < 1e-6
+    assert res.residuals_after["all"]["rms"]["z_mm"] < 1e-9
+    assert set(res.compliance) == set(m.chains["left"].compliance_names)
+    assert not any("compliance" in n for n in res.errors.values)
+
+
+def test_wrench_noise_is_propagated_into_the_measurement_covariance(elastic, truth):
+    """GLS covariance of an elastic posture: J_q Sigma_q J_q^T with the F/T noise on the last
+    six inputs; a wrench-free noise model ignores them."""
+    cm = elastic.chains["right"]
+    th = _theta(truth, "right", (1 / K_NM_PER_RAD,) * 2)
+    U = calib.contact_postures(cm, th, 3, seed=4)
+    J = cm.evaluate(U, th).dy_dq
+    noise = calib.NoiseModel(encoder_sigma_rad=1e-4, wrench_sigma_n=2.0, wrench_sigma_nm=0.3)
+    want = np.einsum("mij,j,mkj->mik", J, np.r_[[1e-8] * 15, [4.0] * 3, [0.09] * 3], J)
+    assert np.allclose(noise.covariances(J), want, rtol=1e-12, atol=0)
+    enc = calib.NoiseModel(encoder_sigma_rad=1e-4).covariances(J)
+    assert np.all(np.linalg.eigvalsh(noise.covariances(J) - enc) > -1e-20)
+    assert np.abs(noise.covariances(J) - enc).max() > 1e-3 * np.abs(enc).max()
+
+
+def test_gravity_rule_balances_the_whole_robot():
+    """Without force data: the two feet's reactions carry the whole weight and put their
+    resultant moment under the centre of mass (static equilibrium of the robot)."""
+    robot = load_pinocchio_model()
+    rng = np.random.default_rng(0)
+    q = pin.neutral(robot)
+    for j in ("leg_left_3_joint", "leg_right_3_joint"):
+        q[robot.joints[robot.getJointId(j)].idx_q] = -0.4
+    for j in ("leg_left_4_joint", "leg_right_4_joint"):
+        q[robot.joints[robot.getJointId(j)].idx_q] = 0.8
+    for j in ("leg_left_5_joint", "leg_right_5_joint"):
+        q[robot.joints[robot.getJointId(j)].idx_q] = -0.4
+    q[robot.joints[robot.getJointId("arm_left_1_joint")].idx_q] = rng.uniform(-0.5, 0.5)
+    data = robot.createData()
+    pin.framesForwardKinematics(robot, data, q)
+    com = pin.centerOfMass(robot, data, q)
+    mg = sum(i.mass for i in robot.inertias) * 9.81
+    total_f, total_m = np.zeros(3), np.zeros(3)
+    for side in SIDES:
+        w = gravity_ankle_wrench(robot, q, side)
+        T = data.oMf[robot.getFrameId(get_chain(side).foot_frame)]
+        f, m = T.rotation @ w[:3], T.rotation @ w[3:]
+        total_f += f
+        total_m += m + np.cross(T.translation - com, f)
+        assert w[2] > 0.2 * mg
+    assert np.allclose(total_f, [0, 0, mg], atol=1e-9 * mg)
+    assert np.abs(total_m[:2]).max() < 1e-6 * mg
+
+
+def test_compliance_json_is_written_beside_the_urdf(elastic, tmp_path):
+    comp = {n: 1 / K_NM_PER_RAD for cm in elastic.chains.values() for n in cm.compliance_names}
+    std = {n: 1e-6 for n in comp}
+    path = write_compliance(tmp_path / "compliance.json", elastic, comp, std)
+    doc = json.loads(path.read_text())
+    assert doc["format"] == "planecal-compliance/1" and len(doc["axes"]) == 4
+    a = doc["axes"][0]
+    assert a["name"] == "left_hip_flex_y" and a["joint"] == "leg_left_1_joint"
+    assert a["estimate_nm_per_rad"] == pytest.approx(K_NM_PER_RAD)
+    assert a["std_nm_per_rad"] == pytest.approx(1e-6 * K_NM_PER_RAD**2)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda m: m.chains["left"].measure(np.zeros((2, 15))), r"\(N, 21\)"),
+    (lambda m: compliant_axes("left", ("z",)), "hip-flex axes"),
+    (lambda m: compliant_axes("left", (), ("arm_left_1_joint",)), "leg joints"),
+    (lambda m: compliant_axes("left", ()), "at least one"),
+    (lambda m: with_wrenches(np.zeros((2, 15)), np.zeros((3, 6))), "pair up"),
+])
+def test_bad_elastic_inputs_are_refused_in_one_line(elastic, call, message):
+    with pytest.raises(PlanecalError, match=message) as e:
+        call(elastic)
+    assert "\n" not in str(e.value)
+
+
+def test_per_joint_compliance_along_a_leg_joint_is_the_joint_turning_further(bench, truth):
+    """Compliance on the knee: the deflected FK equals the rigid FK with the knee at q + d."""
+    m = build_elastic_model(bench, ("left",), hip_flex=(), joint_compliance=("leg_left_4_joint",))
+    cm = m.chains["left"]
+    rigid = calib.ChainModel("left", bench.plane_in_foot("left"), bench.contact_in_tool("left"))
+    u = with_wrenches(calib.contact_postures(rigid, truth.chain_theta("left"), 1, seed=3),
+                      synthetic_wrenches(1, 5))
+    th = _theta(truth, "left", (2e-4,))
+    d = cm.deflections(u, th)[0]
+    q = u[0, :15].copy()
+    q[cm.joint_names.index("leg_left_4_joint")] += d[0]
+    assert abs(d[0]) > 1e-4
+    assert np.abs(cm.foot_to_contact(u, th) - rigid.foot_to_contact(q, truth.chain_theta("left"))
+                  ).max() < 1e-12
