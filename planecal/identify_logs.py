@@ -15,9 +15,12 @@ from tqdm import tqdm
 
 from planecal.calib.estimation.estimators import Method, manifold_regressor
 from planecal.calib.logs.crossval import NOISE_GRID, noise_candidates, select_by_cv
-from planecal.calib.logs.joint_log import read_chain_postures
+from planecal.calib.logs.joint_log import read_chain_configurations, read_chain_postures
 from planecal.calib.logs.log_calibration import LogCalibration, calibrate, nominal_model
-from planecal.models import Bench, Gripper, Table
+from planecal.calib.model.elastic import compliance_document, with_wrenches, write_compliance
+from planecal.calib.model.loads import gravity_ankle_wrenches
+from planecal.errors import check_choice
+from planecal.models import Bench, Gripper, Table, load_pinocchio_model
 from planecal.models.lie import tilt_error
 from planecal.models.urdf import write_urdf
 
@@ -26,7 +29,8 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
                        method: str = "map", weighting: str = "gls",
                        noise: tuple[str, float | None] = ("cv", None), folds: int = 5,
                        table_height_m: float = 0.70, contact_depth_m: float = 0.16,
-                       out: Path = Path("calibrated.urdf"), seed: int = 0) -> dict:
+                       out: Path = Path("calibrated.urdf"), seed: int = 0,
+                       model: str = "geometric") -> dict:
     """Calibrate ``chains`` from the ``train`` logs, validate on ``validate``, write the URDF.
 
     Args:
@@ -39,6 +43,10 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
         table_height_m, contact_depth_m: initial guesses of the table and the gripper.
         out: path of the calibrated URDF.
         seed: seeds the identifiability postures and the folds.
+        model: "geometric", or "elastic": both hip-flex compliances of each leg as well
+            (`planecal.calib.model.elastic`), the ankle loads from gravity alone (the logs hold
+            no force data; rule in `planecal.calib.model.loads`); writes ``compliance.json``
+            beside the URDF.
 
     Returns:
         The report: per chain "train" / "validation" / "validation_table_refitted" (each
@@ -46,8 +54,12 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
     """
     bench = Bench(table=Table(height_m=table_height_m),
                   gripper=Gripper(contact_depth_m=contact_depth_m))
+    check_choice("model", model, ("geometric", "elastic"))
     Q_train = read_chain_postures(train, chains)
     Q_val = read_chain_postures(validate, chains) if validate else None
+    if model == "elastic":
+        Q_train = _with_gravity_loads(Q_train, train, chains)
+        Q_val = _with_gravity_loads(Q_val, validate, chains) if validate else None
     J = manifold_regressor(nominal_model(Q_train, bench)[0], seed=seed)
     selection = None
     if method == "map" and noise[0] == "cv":
@@ -60,7 +72,22 @@ def identify_from_logs(chains: Sequence[str], train: Sequence[Path], validate: S
     report = _report(cal, Q_train, Q_val, selection)
     path = write_urdf(out, cal.result.errors, contact_in_tool=cal.contact_in_tool)
     report["urdf"] = str(path)
+    report["model"] = model
+    if model == "elastic":
+        std = dict(zip(cal.result.base.names, cal.result.std))
+        doc = compliance_document(cal.model, cal.result.compliance, std)
+        report["compliance"] = {a["name"]: a for a in doc["axes"]}
+        report["compliance_json"] = str(write_compliance(
+            Path(out).with_name("compliance.json"), cal.model, cal.result.compliance, std))
+        report["loads"] = "gravity only (planecal.calib.model.loads): the logs hold no forces"
     return report
+
+
+def _with_gravity_loads(Q: dict, paths, chains) -> dict:
+    """Each chain's (N, 15) postures with the gravity-rule ankle wrench appended (N, 21)."""
+    robot = load_pinocchio_model()
+    W = gravity_ankle_wrenches(robot, read_chain_configurations(paths, chains, robot))
+    return {s: with_wrenches(Q[s], W[s]) for s in Q}
 
 
 def _select(train, folds, seed, bench, J) -> tuple[Method, dict]:

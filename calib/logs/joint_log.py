@@ -134,9 +134,32 @@ def read_chain_postures(paths: Sequence[str | Path], chains: Sequence[str]
             ambiguous, a chain gets no posture, or any `read_joint_log` error.
     """
     chains = tuple(chains)
+    parts: dict[str, list[np.ndarray]] = {s: [] for s in chains}
+    for log, side, idx in _chain_rows(paths, chains):
+        parts[side].append(log.chain_postures(side, idx))
+    return {s: np.vstack(parts[s]) for s in chains}
+
+
+def read_chain_configurations(paths: Sequence[str | Path], chains: Sequence[str], model
+                              ) -> dict[str, np.ndarray]:
+    """Whole-body configurations (N, model.nq) [rad] of the postures `read_chain_postures`
+    returns, in the same order: what a gravity load needs (joints a log lacks are at 0)."""
+    chains = tuple(chains)
+    parts: dict[str, list[np.ndarray]] = {s: [] for s in chains}
+    for log, side, idx in _chain_rows(paths, chains):
+        Qf = np.zeros((len(idx), model.nq))
+        for c, name in enumerate(log.joint_names):
+            if model.existJointName(name):
+                Qf[:, model.joints[model.getJointId(name)].idx_q] = log.angles_rad[idx, c]
+        parts[side].append(Qf)
+    return {s: np.vstack(parts[s]) for s in chains}
+
+
+def _chain_rows(paths, chains):
+    """(log, side, row indices) of each chain's postures in each log, checked."""
     for side in chains:
         get_chain(side)
-    parts: dict[str, list[np.ndarray]] = {s: [] for s in chains}
+    found = set()
     for p in paths:
         log = read_joint_log(p)
         sides = log.sides()
@@ -149,18 +172,18 @@ def read_chain_postures(paths: Sequence[str | Path], chains: Sequence[str]
                 raise PlanecalError(
                     f"{log.path}: row {log.rows[idx[0]]} is a {side}-gripper contact but the "
                     f"chains asked for are {', '.join(chains)}; pass only their logs")
-            parts[side].append(log.chain_postures(side, idx))
+            found.add(side)
+            yield log, side, idx
         unknown = [log.rows[i] for i, s in enumerate(sides) if s is None]
         if unknown and len(chains) > 1:
             raise PlanecalError(
                 f"{log.path}: row {unknown[0]} names no gripper (talos/left_gripper or "
                 "talos/right_gripper) in its metadata, so its chain is unknown; calibrate one "
                 "chain at a time with such logs")
-    empty = [s for s in chains if not parts[s]]
+    empty = [s for s in chains if s not in found]
     if empty:
         raise PlanecalError(f"no posture of the {' and '.join(empty)} chain in "
                             f"{', '.join(str(p) for p in paths)}")
-    return {s: np.vstack(parts[s]) for s in chains}
 
 
 def _read_rows(path: Path) -> list[tuple[int, list[str]]]:

@@ -18,6 +18,7 @@ from planecal.calib.estimation.estimators import Method, estimate, manifold_regr
 from planecal.calib.estimation.identify import CalibrationResult
 from planecal.calib.estimation.residuals import residual_stats
 from planecal.calib.logs.plane_fit import PlaneFit, fit_plane
+from planecal.calib.model.elastic import WRENCH_SIZE, ElasticChainModel
 from planecal.calib.model.kinematics import ChainModel
 from planecal.calib.model.plane_contact import PlaneContactModel, Postures
 from planecal.models import Bench, load_pinocchio_model
@@ -76,15 +77,23 @@ class LogCalibration:
 
 def nominal_model(train: Postures, bench: Bench | None = None,
                   robot: pin.Model | None = None) -> tuple[PlaneContactModel, dict[str, PlaneFit]]:
-    """Model whose chains have their planes fitted to ``train``, starting from ``bench``'s."""
+    """Model whose chains have their planes fitted to ``train``, starting from ``bench``'s.
+
+    Postures of 21 columns (joints then ankle wrench) make it elastic
+    (`planecal.calib.model.elastic`, both hip-flex axes per leg); the plane is fitted with the
+    rigid chain (zero compliance) either way."""
     bench = bench or Bench()
     robot = robot if robot is not None else load_pinocchio_model()
     planes, chains = {}, {}
     for side, Q in train.items():
         contact = bench.contact_in_tool(side)
         guess = ChainModel(side, bench.plane_in_foot(side), contact, robot)
-        planes[side] = fit_plane(guess, Q)
-        chains[side] = ChainModel(side, planes[side].plane_in_foot, contact, robot)
+        Q = np.atleast_2d(np.asarray(Q, dtype=float))
+        planes[side] = fit_plane(guess, Q[:, :15])
+        if Q.shape[1] == 15 + WRENCH_SIZE:
+            chains[side] = ElasticChainModel(side, planes[side].plane_in_foot, contact, robot)
+        else:
+            chains[side] = ChainModel(side, planes[side].plane_in_foot, contact, robot)
     return PlaneContactModel(chains), planes
 
 

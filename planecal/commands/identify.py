@@ -60,6 +60,10 @@ def add_parser(sub) -> None:
                         "(default: 0.16; only its sum with the table height is identifiable)")
     p.add_argument("--out", type=Path, default=Path("calibrated.urdf"), metavar="PATH",
                    help="calibrated URDF to write (default: ./calibrated.urdf)")
+    p.add_argument("--model", choices=("geometric", "elastic"), default="geometric",
+                   help="geometric (default), or elastic: the hips' flexibility too (two "
+                        "compliances per leg, loads from gravity alone: the logs hold no "
+                        "forces); writes compliance.json beside the URDF")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=run)
 
@@ -74,7 +78,8 @@ def run(args) -> int:
     report = identify_from_logs(
         chains=args.chain, train=args.train, validate=args.validate, method=args.method,
         weighting=args.weighting, noise=args.noise or ("cv", None), folds=args.cv_folds,
-        table_height_m=args.table_height, contact_depth_m=args.contact_depth, out=args.out)
+        table_height_m=args.table_height, contact_depth_m=args.contact_depth, out=args.out,
+        model=args.model)
     if args.json:
         print_json(report)
     else:
@@ -109,4 +114,11 @@ def _print_text(r: dict) -> None:
             cells = [f"{d['before']['rms'][k]:8.3f} -> {d['after']['rms'][k]:7.3f}"
                      for k in _COMPONENTS]
             print(f"    {label:<26}" + "".join(f"{x:>20}" for x in cells))
-    print(f"  wrote {r['urdf']}")
+    for name, a in (r.get("compliance") or {}).items():
+        k, sk = a["estimate_nm_per_rad"], a["std_nm_per_rad"]
+        k_text = "rigid (compliance <= 0)" if k is None else f"{k:.0f} N m/rad"
+        std_text = "" if sk is None else f" (std {sk:.0f})"
+        print(f"  {name}: stiffness {k_text}{std_text}, compliance "
+              f"{a['compliance_rad_per_nm']:.3g} +- {a['compliance_std_rad_per_nm']:.2g} rad/(N m)")
+    print(f"  wrote {r['urdf']}" + (f" and {r['compliance_json']}" if "compliance_json" in r
+                                   else ""))
