@@ -115,6 +115,7 @@ def _report(cal: LogCalibration, train, val, selection) -> dict:
         },
     }
     held = cal.residuals(val) if val else {}
+    held_y = cal.measure(val) if val else {}
     refit = cal.residuals_table_refitted(val) if val else {}
     for s in cal.model.chains:
         errors = res.errors
@@ -123,6 +124,7 @@ def _report(cal: LogCalibration, train, val, selection) -> dict:
             "train": {"before": res.residuals_before[s], "after": res.residuals_after[s]},
             "validation": held.get(s),
             "validation_table_refitted": refit.get(s),
+            "validation_z_mm": (1e3 * held_y[s][:, 0]).tolist() if s in held_y else None,
             "plane_initialisation": cal.planes[s].to_json_dict(),
             "plane_in_foot_identified": cal.planes[s].plane_in_foot @ tilt_error(
                 *errors.plane_terms(f"{s}_plane")),
