@@ -8,6 +8,7 @@ stages want SI.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
 
@@ -109,7 +110,12 @@ class ExperimentConfig:
     encoder_resolution_deg: float = field(default=0.0, metadata=within(0.0, 5.0))
     hip_flex_stiffness_nm_per_rad: float = field(default=0.0, metadata=within(0.0, 1e6))
     """0: rigid hips; else passive spring-loaded hip pitch and roll of this stiffness (>= 500;
-    TALOS: ~2200, Villa et al. 2022), which the calibration model does not know about."""
+    TALOS: ~2200, Villa et al. 2022), which the geometric calibration model does not know
+    about (the elastic one, ``[identification] model = "elastic"``, does)."""
+    ankle_ft_force_sigma_n: float = field(default=1.0, metadata=within(0.0, 100.0))
+    """Noise of each ankle F/T force component per sample [N] (averaged over a recording)."""
+    ankle_ft_torque_sigma_nm: float = field(default=0.1, metadata=within(0.0, 10.0))
+    """Noise of each ankle F/T moment component per sample [N m]."""
 
 
 @dataclass(frozen=True)
@@ -121,22 +127,29 @@ class IdentificationConfig:
     parameters it groups in proportion to the error model's variances
     (`planecal.calib.BaseParameters.with_prior_remap`): the same base parameters, but a URDF that
     stays plausible for whole-body planning (the validation plans with it).
+
+    ``model``: "geometric" (default), or "elastic": the chain model with both hip-flex
+    compliances of each leg (`planecal.calib.model.elastic`), loaded by the ankle F/T wrench
+    recorded with each contact; the F/T noise joins the encoders' in the GLS weights.
     """
 
+    model: Literal["geometric", "elastic"] = "geometric"
     weighting: Weighting = "gls"
     remap: Remap = "prior"
     contact_z_sigma_mm: float = field(default=0.05, metadata=within(0.0, 50.0))
     contact_tilt_sigma_deg: float = field(default=0.005, metadata=within(0.0, 10.0))
 
     def noise(self, experiment: ExperimentConfig, samples_averaged: int = 1) -> NoiseModel:
-        """The noise of one recorded posture: white encoder noise averaged over
+        """The noise of one recorded posture: white encoder (and ankle F/T) noise averaged over
         ``samples_averaged`` samples, quantisation, and the contact's own scatter."""
-        return NoiseModel(encoder_sigma_rad=experiment.encoder_sigma_deg * _DEG
-                          / np.sqrt(samples_averaged),
+        root_n = np.sqrt(samples_averaged)
+        return NoiseModel(encoder_sigma_rad=experiment.encoder_sigma_deg * _DEG / root_n,
                           encoder_resolution_rad=experiment.encoder_resolution_deg * _DEG,
                           contact_sigma=(self.contact_z_sigma_mm * _MM,
                                          self.contact_tilt_sigma_deg * _DEG,
-                                         self.contact_tilt_sigma_deg * _DEG))
+                                         self.contact_tilt_sigma_deg * _DEG),
+                          wrench_sigma_n=experiment.ankle_ft_force_sigma_n / root_n,
+                          wrench_sigma_nm=experiment.ankle_ft_torque_sigma_nm / root_n)
 
 
 @dataclass(frozen=True)

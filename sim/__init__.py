@@ -30,7 +30,13 @@ from planecal.sim.control.play import (
 from planecal.sim.ik.planning_model import PlanningModel
 from planecal.sim.ik.types import IKOptions, IKSolution
 from planecal.sim.ik.whole_body_ik import WholeBodyIK
-from planecal.sim.options import ContactOptions, EncoderOptions, SceneOptions, ServoGains
+from planecal.sim.options import (
+    ContactOptions,
+    EncoderOptions,
+    ForceTorqueOptions,
+    SceneOptions,
+    ServoGains,
+)
 from planecal.sim.robot.sim_robot import SimRobot
 from planecal.sim.robot.wrench import HandPayload, WrenchEstimator, hand_payload
 from planecal.sim.world.geometry import (
@@ -64,6 +70,7 @@ __all__ = [
     "ContactResult",
     "ContactSummary",
     "EncoderOptions",
+    "ForceTorqueOptions",
     "Episode",
     "FreeMotionEpisode",
     "GroundTruth",

@@ -74,6 +74,27 @@ class EncoderOptions:
 
 
 @dataclass(frozen=True)
+class ForceTorqueOptions:
+    """Ankle force-torque sensors: white noise on each sample, from their own stream (so that
+    the encoders' draws do not change with them).
+
+    Attributes:
+        force_sigma_n: standard deviation of each force component [N].
+        torque_sigma_nm: standard deviation of each moment component [N m].
+        seed: seed of the noise stream.
+    """
+
+    force_sigma_n: float = 0.0
+    torque_sigma_nm: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self):
+        if not (self.force_sigma_n >= 0 and self.torque_sigma_nm >= 0):
+            raise PlanecalError(f"ankle F/T force_sigma_n and torque_sigma_nm must be >= 0; got "
+                                f"{self.force_sigma_n}, {self.torque_sigma_nm}")
+
+
+@dataclass(frozen=True)
 class SceneOptions:
     """Physics of the scene.
 
@@ -103,6 +124,7 @@ class SceneOptions:
             the roll is in a closed loop with the leg servos and deflects less.
         servos: joint servo gains.
         encoders: encoder noise.
+        ankle_ft: ankle force-torque sensor noise.
     """
 
     timestep_s: float = 0.002
@@ -118,6 +140,7 @@ class SceneOptions:
     hip_flex_axes: tuple[str, ...] = ("x", "y")
     servos: ServoGains = field(default_factory=ServoGains)
     encoders: EncoderOptions = field(default_factory=EncoderOptions)
+    ankle_ft: ForceTorqueOptions = field(default_factory=ForceTorqueOptions)
 
     def __post_init__(self):
         if not 1e-4 <= self.timestep_s <= 0.01:

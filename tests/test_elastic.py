@@ -245,3 +245,80 @@ def test_per_joint_compliance_along_a_leg_joint_is_the_joint_turning_further(ben
     assert abs(d[0]) > 1e-4
     assert np.abs(cm.foot_to_contact(u, th) - rigid.foot_to_contact(q, truth.chain_theta("left"))
                   ).max() < 1e-12
+
+
+def test_ankle_ft_samples_are_the_sole_wrench_plus_their_own_noise(truth):
+    """SimRobot.ankle_wrench: the wrench the sole applies to the leg (sole_wrench), with white
+    noise of the configured std, from a stream apart from the encoders'."""
+    ft = sim.ForceTorqueOptions(force_sigma_n=2.0, torque_sigma_nm=0.2)
+    sc = sim.build_scene(truth, options=sim.SceneOptions(ankle_ft=ft))
+    rb = sim.SimRobot(sc)
+    rb.stand()
+    mujoco.mj_forward(sc.model, sc.data)
+    enc_state = sc.rng.bit_generator.state
+    samples = np.array([rb.ankle_wrench("left") for _ in range(4000)])
+    assert sc.rng.bit_generator.state == enc_state
+    f, m = sole_wrench(sc, "left")
+    assert np.abs(samples.mean(axis=0) - np.r_[f, m]).max() < 4 * 2.0 / np.sqrt(4000)
+    assert samples.std(axis=0) == pytest.approx([2.0] * 3 + [0.2] * 3, rel=0.06)
+    assert f[2] > 200.0  # the floor holds the robot up: an upward force on the leg
+
+
+def test_loaded_chain_plans_with_the_deflection_of_the_last_measured_load(elastic, truth):
+    """The validation's elastic planning model: rigid-looking, loaded by the last wrench."""
+    from planecal.campaign.tracking import LoadedChain
+
+    cm = elastic.chains["left"]
+    th = _theta(truth, "left", (1 / K_NM_PER_RAD,) * 2)
+    U = calib.contact_postures(cm, th, 2, seed=8)
+    lc = LoadedChain(cm, "left", U[0, 15:])
+    assert np.allclose(lc.measure(U[0, :15], th), cm.measure(U[:1], th), atol=0)
+
+    class Hold:
+        ankle_wrenches = {"left": U[1, 15:], "right": np.zeros(6)}
+
+    lc.observe(Hold())
+    assert np.abs(lc.measure(U[1, :15], th)).max() < 1e-12
+
+
+def test_identification_model_key_is_checked():
+    from planecal.scenario import with_overrides
+
+    sc = with_overrides(load_quick(), {"identification.model": "elastic"})
+    assert sc.identification.model == "elastic"
+    with pytest.raises(PlanecalError, match="geometric, elastic"):
+        with_overrides(sc, {"identification.model": "flexible"})
+
+
+def load_quick():
+    from pathlib import Path
+
+    from planecal.scenario import load_scenario
+
+    return load_scenario(Path(__file__).resolve().parents[1] / "scenarios" / "quick.toml")
+
+
+def test_identify_elastic_on_the_real_right_chain_beats_the_geometric_model(real_logs, tmp_path,
+                                                                           capsys):
+    """`planecal identify --model elastic` on the real TALOS right chain (MAP, encoder noise
+    0.4 deg, the noise cross-validation picks for both models): held-out z RMS 11.2 -> 6.9 mm
+    (FIGAROH: 8.0), hip pitch stiffness of a few thousand N m/rad resolved (c / std > 2), and
+    compliance.json written beside the URDF."""
+    from planecal.cli import main
+
+    def run(model):
+        out = tmp_path / model / "calibrated.urdf"
+        rc = main(["identify", "--chain", "right", "--train", str(real_logs / "right_train.csv"),
+                   "--validate", str(real_logs / "right_validation.csv"), "--noise",
+                   "encoder:0.4", "--model", model, "--out", str(out), "--json"])
+        assert rc == 0
+        return json.loads(capsys.readouterr().out), out
+
+    geo, _ = run("geometric")
+    ela, urdf = run("elastic")
+    z = [r["right"]["validation"]["after"]["rms"]["z_mm"] for r in (geo, ela)]
+    assert z[1] < 8.0 < z[0]
+    pitch = ela["compliance"]["right_hip_flex_y"]
+    assert 1000 < pitch["estimate_nm_per_rad"] < 15000 and pitch["compliance_over_std"] > 2
+    doc = json.loads((urdf.parent / "compliance.json").read_text())
+    assert {a["name"] for a in doc["axes"]} == {"right_hip_flex_y", "right_hip_flex_x"}

@@ -50,15 +50,24 @@ class RoundTrip:
 
 
 def truth_in_base(model: PlaneContactModel, base: BaseParameters, truth: GeometricErrors,
-                  n_per_chain: int = 200, seed: int = 12345) -> np.ndarray:
+                  n_per_chain: int = 200, seed: int = 12345,
+                  extra: dict[str, float] | None = None) -> np.ndarray:
     """Base parameters that best represent ``truth``: fitted to many exact true contacts.
 
     The remap keeps only independent parameters, so a full error vector is represented exactly
     only to first order (``A x``); this nonlinear fit is the reference that noise-free data would
     converge to. Its residual is the model-representation floor (~1e-4 mm for TALOS).
+    ``extra``: true values of a chain's extra (non-geometric) parameters, an elastic model's
+    compliances [rad/(N m)]; missing ones are 0.
     """
     rng = np.random.default_rng(seed)
-    post = {s: contact_postures(cm, truth.chain_theta(s), n_per_chain, rng)
+    extra = extra or {}
+
+    def theta(s, cm):
+        own = getattr(cm, "extra_parameter_names", ())
+        return np.r_[truth.chain_theta(s), [extra.get(n, 0.0) for n in own]]
+
+    post = {s: contact_postures(cm, theta(s, cm), n_per_chain, rng)
             for s, cm in model.chains.items()}
     return solve(build_identification_problem(model, post, base=base)).xb
 

@@ -117,6 +117,8 @@ def stand_seeded(robot, seed: np.random.SeedSequence) -> None:
     the (noisy) encoders to close the legs, so what follows does not depend on what came
     before."""
     robot.scene.rng = np.random.default_rng(seed)
+    robot.scene.ft_rng = np.random.default_rng(  # the ankle F/T noise: a stream of its own
+        np.random.SeedSequence(seed.entropy, spawn_key=(*seed.spawn_key, 0xF7)))
     robot.stand()
 
 

@@ -29,6 +29,7 @@ from planecal.calib import (
     build_identification_problem,
     solve,
 )
+from planecal.errors import PlanecalError
 
 _CHI2_MEDIAN_3 = float(stats.chi2.median(3))
 _CHI2_TAIL_3 = float(stats.chi2.ppf(0.999, 3))
@@ -48,7 +49,7 @@ def estimate(model: PlaneContactModel, base: BaseParameters, postures: dict,
                 max_iterations)
     if res.converged or weighting != "gls" or not noise.is_known:
         return res, LM
-    prior = GaussianPrior.from_error_sigmas(base, ErrorSigmas())
+    prior = GaussianPrior.from_error_sigmas(base, ErrorSigmas(), flat=("*.compliance",))
     return solve(build_identification_problem(model, postures, noise, weighting, base,
                                               prior=prior), max_iterations), MAP_FALLBACK
 
@@ -88,6 +89,19 @@ def identify_contacts(model: PlaneContactModel, base: BaseParameters,
         bad = order[worst]
         rejected.append({**bad, "d2": float(d2[worst]), "d2_threshold": _CHI2_TAIL_3 * scale})
         used = [c for c in used if c is not bad]
+
+
+def with_ankle_wrench(contact: dict) -> dict:
+    """A contact record whose posture is the elastic model's: its 15 chain joints then its own
+    ankle's recorded wrench (`planecal.calib.model.elastic`)."""
+    if not contact["success"] or contact["q_encoders"] is None:
+        return contact
+    w = (contact.get("ankle_wrenches") or {}).get(contact["side"])
+    if w is None:
+        raise PlanecalError(f"contact {contact['side']} row {contact.get('row')} was recorded "
+                            "without ankle wrenches, which the elastic model needs; play the "
+                            "experiment again (a new output folder)")
+    return {**contact, "q_encoders": [*contact["q_encoders"], *w]}
 
 
 def _postures(model: PlaneContactModel, contacts: list[dict]) -> dict[str, np.ndarray]:

@@ -24,8 +24,9 @@ from planecal.calib import (
     write_urdf,
 )
 from planecal.calib.estimation.roundtrip import truth_in_base
+from planecal.calib.model.elastic import build_elastic_model, stiffness_summary, write_compliance
 from planecal.campaign.experiment import largest_gain, next_ranked, play_planned, summarise
-from planecal.campaign.identification_stage import identify_contacts
+from planecal.campaign.identification_stage import identify_contacts, with_ankle_wrench
 from planecal.campaign.selection_stage import select_chain
 from planecal.campaign.stages import (
     STAGES,
@@ -193,7 +194,10 @@ class Campaign:
     def identification_stage(self) -> IdentificationResult:
         contacts = [self.work.read_json(f"contacts/{c.stem}.json")
                     for c in self.results["experiment"].contacts]
-        model = build_model(self.bench)
+        elastic = self.sc.identification.model == "elastic"
+        model = build_elastic_model(self.bench) if elastic else build_model(self.bench)
+        if elastic:
+            contacts = [with_ankle_wrench(c) for c in contacts]
         base = analyse(model, seed=self.seed)
         if self.sc.identification.remap == "prior":
             sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
@@ -205,13 +209,23 @@ class Campaign:
         write_urdf(self.work.path("calibrated.urdf"), res.errors, contact,
                    robot_name="talos_calibrated")
         truth = self.truth()
-        xb_true = truth_in_base(model, base, truth, seed=self.seed + 12345)
+        true_c = self.true_compliance(model)
+        xb_true = truth_in_base(model, base, truth, seed=self.seed + 12345, extra=true_c)
         err = res.xb - xb_true
         self.work.write_npz("identification.npz", {
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
+        result = {**res.to_json_dict(), "estimator": estimator, "model": "geometric"}
+        if elastic:
+            std = dict(zip(res.base.names, res.std))
+            write_compliance(self.work.path("compliance.json"), model, res.compliance, std)
+            result["model"] = "elastic"
+            result["compliance"] = {
+                n.rsplit(".", 1)[0]: stiffness_summary(
+                    v, std[n], 1.0 / true_c[n] if true_c[n] > 0 else None)
+                for n, v in res.compliance.items()}
         return IdentificationResult(
-            result={**res.to_json_dict(), "estimator": estimator},
+            result=result,
             used=[(c["side"], c["row"]) for c in used],
             rejected=[{"side": c["side"], "row": c["row"], "d2": c["d2"],
                        "d2_threshold": c["d2_threshold"],
@@ -220,6 +234,16 @@ class Campaign:
             recovery={"nees": res.nees(xb_true), "dof": res.base.n_base,
                       "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
                       "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
+
+    def true_compliance(self, model) -> dict[str, float]:
+        """Each compliance parameter of ``model`` -> the scene's [rad/(N m)]: 1 / k on the
+        injected hip-flex axes, 0 elsewhere (rigid)."""
+        k = self.sc.experiment.hip_flex_stiffness_nm_per_rad
+        from planecal.sim.options import SceneOptions
+
+        axes = SceneOptions().hip_flex_axes if k > 0 else ()  # the scene's: both, x and y
+        return {n: (1.0 / k if n.rsplit(".", 1)[0].rsplit("_", 1)[-1] in axes else 0.0)
+                for cm in model.chains.values() for n in getattr(cm, "compliance_names", ())}
 
     def validation_stage(self) -> ValidationResult:
         from planecal.calib.design.pool import load_pool
@@ -231,7 +255,8 @@ class Campaign:
         n = self.sc.validation.postures_per_chain
         tick = self.progress("validation", int(MAX_ATTEMPTS_FACTOR * n) * len(rows))  # at most
         touch = touch_validation(robot, pool, rows, models, self.work, self.seed,
-                                 self.keys["validation"], wanted=n, progress=tick)
+                                 self.keys["validation"], wanted=n, progress=tick,
+                                 compliance=self.belief_compliance())
         pose6d = pose6d_validation(build_model(self.bench), models,
                                    self.sc.validation.pose6d_postures, self.seed + 5)
         return ValidationResult(touch, pose6d)
@@ -263,6 +288,17 @@ class Campaign:
                                              self.contact_options.samples_averaged)
         return noise, NoiseModel(noise.encoder_sigma_rad, noise.encoder_resolution_rad)
 
+    def belief_compliance(self) -> dict[str, dict[str, float]] | None:
+        """With ``model = "elastic"``: the compliances [rad/(N m)] that the calibrated and the
+        true models believe in (the validation plans each posture with their deflection; the
+        floor is then the true model with its flexibility). None for the geometric model."""
+        if self.sc.identification.model != "elastic":
+            return None
+        ident = self.results["identification"].result
+        model = build_elastic_model(self.bench)
+        return {"calibrated": dict(ident["compliance_rad_per_nm"]),
+                "truth": self.true_compliance(model)}
+
     def belief_models(self) -> dict[str, GeometricErrors]:
         ident = self.results["identification"].errors
         return {"nominal": GeometricErrors.zero(), "calibrated": ident, "truth": self.truth()}
@@ -275,7 +311,10 @@ class Campaign:
                                  resolution_rad=float(np.deg2rad(e.encoder_resolution_deg)))
         extra = ({"hip_flex_stiffness_nm_per_rad": e.hip_flex_stiffness_nm_per_rad}
                  if e.hip_flex_stiffness_nm_per_rad > 0 else {})
-        scene = sim.build_scene(truth, self.bench, sim.SceneOptions(encoders=enc, **extra))
+        ft = sim.ForceTorqueOptions(force_sigma_n=e.ankle_ft_force_sigma_n,
+                                    torque_sigma_nm=e.ankle_ft_torque_sigma_nm)
+        scene = sim.build_scene(truth, self.bench, sim.SceneOptions(encoders=enc, ankle_ft=ft,
+                                                                    **extra))
         return sim.SimRobot(scene)
 
     # ---- the whole campaign --------------------------------------------------------------

@@ -38,6 +38,31 @@ def plan_with_chain(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.
     return None, f"the chain model still reads {1e3 * y[0]:.4f} mm after {iterations} steps"
 
 
+class LoadedChain:
+    """An elastic chain model (`planecal.calib.model.elastic`) used as a rigid one at the ankle
+    wrench last measured: plans and predictions carry the deflection that load gives. Each hold
+    of `hold_tracking` updates the wrench (`observe`), so a re-plan uses the posture's own load.
+
+    Args:
+        elastic: the side's `ElasticChainModel`.
+        side: its chain.
+        wrench: (6,) starting ankle wrench [N, N m] (the standing robot's).
+    """
+
+    def __init__(self, elastic, side: str, wrench: np.ndarray):
+        self.elastic, self.side = elastic, side
+        self.wrench = np.asarray(wrench, dtype=float).copy()
+
+    def measure(self, Q: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        Q = np.atleast_2d(Q)
+        return self.elastic.measure(np.hstack([Q, np.tile(self.wrench, (len(Q), 1))]), theta)
+
+    def observe(self, measurement) -> None:
+        """Take the ankle wrench recorded by a hold (`planecal.sim.PoseMeasurement`)."""
+        if measurement is not None and measurement.ankle_wrenches:
+            self.wrench = np.asarray(measurement.ankle_wrenches[self.side], dtype=float).copy()
+
+
 TRACKING_ITERATIONS = 6
 """Holds per validation posture at most: the first, then corrections (`hold_tracking`)."""
 TRACKING_TOLERANCE_RAD = 5e-5
@@ -74,6 +99,8 @@ def hold_tracking(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.nd
         for n, c in zip(names, correction):
             q_cmd[robot.planning.idx_q(n)] += c
         m = sim.hold_posture(robot, q_cmd, table_collision=False)
+        if m.ok and hasattr(chain_model, "observe"):  # an elastic model re-plans at this load
+            chain_model.observe(m)
         if not m.ok:
             return (best[0] or m), m.detail, holds, best[1]
         e = robot.planning.chain_vector(q, side) - m.q_chain[side]

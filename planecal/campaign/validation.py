@@ -25,8 +25,9 @@ import pinocchio as pin
 
 from planecal.calib import GeometricErrors, PlaneContactModel, build_model, random_postures
 from planecal.calib.estimation.residuals import COMPONENTS, to_display_units
+from planecal.calib.model.elastic import build_elastic_model
 from planecal.campaign.experiment import contact_seed, goal_of, stand_seeded, stored
-from planecal.campaign.tracking import TRACKING_LIMIT_RAD, hold_tracking
+from planecal.campaign.tracking import TRACKING_LIMIT_RAD, LoadedChain, hold_tracking
 from planecal.campaign.workdir import WorkDir
 
 LABELS = ("nominal", "calibrated", "truth")
@@ -39,7 +40,8 @@ MAX_ATTEMPTS_FACTOR = 4.0
 def touch_validation(robot, pool, rows: dict[str, list[int]],
                      models: dict[str, GeometricErrors], work: WorkDir, seed: int, key: str,
                      wanted: int, max_attempts_factor: float = MAX_ATTEMPTS_FACTOR,
-                     progress: Callable[[str], None] | None = None) -> dict:
+                     progress: Callable[[str], None] | None = None,
+                     compliance: dict[str, dict[str, float]] | None = None) -> dict:
     """Plan and hold validation postures with each model; true z, roll, pitch errors.
 
     Each chain goes down its (seeded, unseen) rows until ``wanted`` postures were held with
@@ -57,6 +59,9 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
         robot: the controller (nominal planning model) on the true scene.
         models: label ("nominal", "calibrated", "truth") -> the errors that model believes in.
         rows: side -> unseen pool rows, in the order to try them.
+        compliance: label -> compliance values [rad/(N m)] of the labels that are elastic
+            models (`planecal.calib.model.elastic`): those plan and predict with the deflection
+            of the ankle wrench measured at the previous hold (`LoadedChain`).
     Returns:
         {"nominal" | "calibrated" | "truth_floor": {"mean_abs", "rms", "max_abs": {...}, "n",
          "failed"}, "prediction": {the same for the prediction errors}, "attempted",
@@ -64,6 +69,8 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
         over the ``held_by_all`` postures that all three models held.
     """
     chains = build_model(robot.scene.bench)
+    compliance = compliance or {}
+    elastic = build_elastic_model(robot.scene.bench) if compliance else None
     records = []
     for side, side_rows in rows.items():
         held = 0
@@ -76,7 +83,8 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
                 rec = {"key": key, "side": side, "row": int(row)}
                 for label, errors in models.items():
                     rec[label] = _hold(robot, chains.chains[side], side,
-                                       goal_of(robot, pool, row), label, errors, seed, row)
+                                       goal_of(robot, pool, row), label, errors, seed, row,
+                                       elastic, compliance.get(label))
                 work.write_json(rel, rec)
             records.append(rec)
             held += all(rec[label]["ok"] for label in models)
@@ -94,10 +102,15 @@ def touch_validation(robot, pool, rows: dict[str, list[int]],
     return out
 
 
-def _hold(robot, chain_model, side, q_nom, label, errors, seed, row) -> dict:
+def _hold(robot, chain_model, side, q_nom, label, errors, seed, row, elastic=None,
+          compliance=None) -> dict:
     stand_seeded(robot, contact_seed(seed + 1, side, row))
-    m, detail, holds, err = hold_tracking(robot, chain_model, side, q_nom,
-                                          errors.chain_theta(side))
+    theta = errors.chain_theta(side)
+    if compliance is not None:
+        ecm = elastic.chains[side]
+        chain_model = LoadedChain(ecm, side, robot.ankle_wrench(side))
+        theta = np.r_[theta, [compliance[n] for n in ecm.compliance_names]]
+    m, detail, holds, err = hold_tracking(robot, chain_model, side, q_nom, theta)
     if m is None:
         return {"ok": False, "reason": "unreachable", "detail": detail}
     if not m.ok:
@@ -106,11 +119,15 @@ def _hold(robot, chain_model, side, q_nom, label, errors, seed, row) -> dict:
         return {"ok": False, "reason": "tracking", "holds": holds,
                 "detail": f"the chain's joints stay {1e3 * err:.2f} mrad from the plan"}
     true_zrp = np.asarray(m.z_roll_pitch[side])
-    predicted = chain_model.measure(m.q_chain[side][None], errors.chain_theta(side))[0]
+    if compliance is not None:
+        chain_model.observe(m)  # predict at the held posture's own load
+    predicted = chain_model.measure(m.q_chain[side][None], theta)[0]
     return {"ok": True, "z_roll_pitch_error": to_display_units(true_zrp[None])[0].tolist(),
             "holds": holds, "tracking_error_mrad": 1e3 * err,
             "prediction_error": to_display_units((predicted - true_zrp)[None])[0].tolist(),
-            "q_held": m.joint_encoders}
+            "q_held": m.joint_encoders,
+            "ankle_wrenches": None if m.ankle_wrenches is None else
+            {s: np.asarray(w).tolist() for s, w in m.ankle_wrenches.items()}}
 
 
 def _stats(errs: np.ndarray, failed: int) -> dict:

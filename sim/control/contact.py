@@ -167,12 +167,13 @@ class ContactEpisode(FreeMotionEpisode):
         o = self.o
         n_settle = int(round(o.record_settle_s / self.dt))
         n_window = max(1, int(round(o.record_window_s / self.dt)))
-        enc, wr = [], []
+        enc, wr, ankle = [], [], []
         for k in range(n_settle + n_window):
             self.tick(self.contact_step(self.alignment_twist()))
             if k >= n_settle:
                 enc.append(self.encoders)
                 wr.append(self.wrench_now)
+                ankle.append(self.robot.ankle_wrenches())
         w = np.mean(wr, axis=0)
         if norm(w[3:5]) > o.moment_tolerance_nm or \
                 abs(w[2] - o.target_force_n) > o.force_tolerance_n:
@@ -184,6 +185,8 @@ class ContactEpisode(FreeMotionEpisode):
         truth = GroundTruth(c.touching & ~c.on_edge, c.penetration_m, c.normal_force_n,
                             float(z), float(roll),
                             float(pitch), m.peak_force_n, *m.max_weld, m.min_balance_m)
+        a = np.mean(ankle, axis=0)
+        self._ankle = {"left": a[:6], "right": a[6:]}
         return np.mean(enc, axis=0), w, truth
 
     def release(self) -> None:
@@ -247,4 +250,5 @@ class ContactEpisode(FreeMotionEpisode):
             q15 = np.array([joints[j] for j in get_chain(self.side).joints])
         return ContactResult(reason == "ok", reason, detail, self.side, q15, joints, wrench,
                              truth, float(self.scene.data.time - self.t0), wall_s,
-                             self.series.frozen())
+                             self.series.frozen(),
+                             getattr(self, "_ankle", None) if enc is not None else None)

@@ -133,6 +133,10 @@ class ContactResult:
         sim_time_s: simulated duration of the contact [s].
         wall_time_s: wall-clock duration [s].
         series: the time series.
+        ankle_wrenches: side -> (6,) mean ankle F/T wrench over the recording window, with
+            the sensors' noise: what the sole applies to the leg, force [N] and moment [N m]
+            about the sole origin in the sole frame (`planecal.sim.SimRobot.ankle_wrench`);
+            None when nothing was recorded.
     """
 
     success: bool
@@ -146,6 +150,7 @@ class ContactResult:
     sim_time_s: float
     wall_time_s: float
     series: TimeSeries
+    ankle_wrenches: dict[str, np.ndarray] | None = None
 
     def __post_init__(self):
         if self.reason not in REASONS:
@@ -158,4 +163,6 @@ class ContactResult:
                 "q_encoders": None if self.q_encoders is None else self.q_encoders.tolist(),
                 "wrench_mean": None if self.wrench_mean is None else self.wrench_mean.tolist(),
                 "truth": None if self.truth is None else self.truth.to_json_dict(),
+                "ankle_wrenches": None if self.ankle_wrenches is None else
+                {s: np.asarray(w).tolist() for s, w in self.ankle_wrenches.items()},
                 "sim_time_s": self.sim_time_s, "wall_time_s": self.wall_time_s}

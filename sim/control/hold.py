@@ -36,6 +36,8 @@ class PoseMeasurement:
         z_roll_pitch: side -> true (z [m], roll [rad], pitch [rad]) of the contact frame in
             the true table-plane frame.
         sim_time_s: simulated duration [s].
+        ankle_wrenches: side -> (6,) mean ankle F/T wrench over the window, with noise (as
+            `planecal.sim.control.contact_result.ContactResult.ankle_wrenches`).
     """
 
     ok: bool
@@ -45,6 +47,7 @@ class PoseMeasurement:
     q_chain: dict[str, np.ndarray] | None
     z_roll_pitch: dict[str, np.ndarray] | None
     sim_time_s: float
+    ankle_wrenches: dict[str, np.ndarray] | None = None
 
 
 def _settle(episode: FreeMotionEpisode, q: np.ndarray, o: ContactOptions) -> None:
@@ -117,10 +120,11 @@ def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
         q_hold = robot.q_ref.copy()  # the motion's last reference: no jump at the switch
         _settle(episode, q_hold, o)
         n_window = max(1, int(round(o.record_window_s / episode.dt)))
-        samples, truths = [], []
+        samples, truths, ankle = [], [], []
         for _ in range(n_window):
             episode.tick(q_hold)
             samples.append(episode.encoders)
+            ankle.append(robot.ankle_wrenches())
             mujoco.mj_kinematics(sc.model, sc.data)
             truths.append([contact_z_roll_pitch(sc, s) for s in CHAIN_NAMES])
         episode.monitor.check_warnings()
@@ -136,4 +140,6 @@ def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
     chains = {s: np.array([joints[j] for j in get_chain(s).joints]) for s in CHAIN_NAMES}
     mean_truth = np.mean(truths, axis=0)
     truth = {s: mean_truth[i] for i, s in enumerate(CHAIN_NAMES)}
-    return PoseMeasurement(True, "ok", "posture held", joints, chains, truth, sc.data.time - t0)
+    a = np.mean(ankle, axis=0)
+    return PoseMeasurement(True, "ok", "posture held", joints, chains, truth, sc.data.time - t0,
+                           {"left": a[:6], "right": a[6:]})

@@ -90,6 +90,23 @@ class SimRobot:
         return np.concatenate((self.scene.sensor(f"{side}_ft_force"),
                                self.scene.sensor(f"{side}_ft_torque")))
 
+    def ankle_wrench(self, side: str) -> np.ndarray:
+        """One sample of the ankle F/T sensor of ``side`` with its noise, as the elastic
+        calibration model takes it (`planecal.calib.model.elastic`): the wrench that the sole
+        applies to the leg, force [N] then moment [N m] about the sole origin, sole frame (the
+        opposite of the raw reading, the leg's wrench on the sole)."""
+        sc = self.scene
+        w = -np.concatenate((sc.sensor(f"{side}_ankle_ft_force"),
+                             sc.sensor(f"{side}_ankle_ft_torque")))
+        o = sc.options.ankle_ft
+        if o.force_sigma_n > 0 or o.torque_sigma_nm > 0:
+            w += sc.ft_rng.normal(0.0, 1.0, 6) * np.repeat([o.force_sigma_n, o.torque_sigma_nm], 3)
+        return w
+
+    def ankle_wrenches(self) -> np.ndarray:
+        """(12,) `ankle_wrench` of the left then the right ankle."""
+        return np.concatenate([self.ankle_wrench(s) for s in ("left", "right")])
+
     def encoder_configuration(self, encoders: np.ndarray) -> np.ndarray:
         """Planning configuration with the encoder angles and the base from the left sole."""
         joints = dict(zip(self.scene.joint_names, encoders))

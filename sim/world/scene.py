@@ -170,6 +170,8 @@ class Scene:
         self._sensor_slices: dict[str, slice] = {}  # name lookups cost more than the read
         if self.rng is None:
             self.rng = np.random.default_rng(self.options.encoders.seed)
+        self.ft_rng = np.random.default_rng([self.options.ankle_ft.seed, 1])
+        """The ankle F/T noise stream (apart from the encoders')."""
 
     def sensor(self, name: str) -> np.ndarray:
         """View of one sensor's current reading (``data.sensordata``)."""
