@@ -215,14 +215,24 @@ def analyse(model: PlaneContactModel, postures: Postures | None = None,
 
 
 def report(bench: Bench | None = None, n_per_chain: int = DEFAULT_RANDOM_POSTURES,
-           seed: int = 0) -> dict:
+           seed: int = 0, elastic: bool = False) -> dict:
     """Identifiability of each chain and of both chains together (torso shared).
+
+    With ``elastic`` the chains are `planecal.calib.model.elastic`'s (two hip-flex compliances
+    per leg) under random ankle loads (`planecal.calib.model.synthetic.synthetic_wrenches`):
+    each compliance is a base parameter of its own as long as the load varies between postures
+    (under one constant load it would act as one more constant hip rotation).
 
     Returns:
         {"left" | "right" | "combined": {"n_params", "n_base", "n_base_joints_only",
         "base_parameters", "base_expressions", "not_identifiable"}, "postures_per_chain", "seed"}
     """
-    full = build_model(bench)
+    if elastic:
+        from planecal.calib.model.elastic import build_elastic_model
+
+        full = build_elastic_model(bench)
+    else:
+        full = build_model(bench)
     postures = random_contact_postures(full, n_per_chain, seed)
     out: dict = {"postures_per_chain": n_per_chain, "seed": seed,
                  "posture_kind": "random in-limit joint draws projected onto the nominal contact"}

@@ -13,6 +13,9 @@ def add_parser(sub) -> None:
     p.add_argument("--postures", type=positive_int, default=100, metavar="N",
                    help="random contact postures per chain (default: 100)")
     p.add_argument("--seed", type=int, default=0, help="seed of the posture draw (default: 0)")
+    p.add_argument("--model", choices=("geometric", "elastic"), default="geometric",
+                   help="geometric (default), or elastic: two hip-flex compliances per leg too, "
+                        "under random ankle loads")
     p.add_argument("--json", action="store_true", help="print the full report as JSON")
     p.set_defaults(run=run)
 
@@ -20,12 +23,12 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from planecal.calib.model.identifiability import report
 
-    rep = report(n_per_chain=args.postures, seed=args.seed)
+    rep = report(n_per_chain=args.postures, seed=args.seed, elastic=args.model == "elastic")
     if args.json:
         print_json(rep)
         return 0
-    print(f"identifiability over {args.postures} random contact postures per chain "
-          f"(seed {args.seed})")
+    print(f"identifiability of the {args.model} model over {args.postures} random contact "
+          f"postures per chain (seed {args.seed})")
     print(f"{'model':<10}{'n_params':>10}{'n_base':>8}{'n_base_joints_only':>20}")
     for label in ("left", "right", "combined"):
         r = rep[label]
