@@ -322,3 +322,38 @@ def test_identify_elastic_on_the_real_right_chain_beats_the_geometric_model(real
     assert 1000 < pitch["estimate_nm_per_rad"] < 15000 and pitch["compliance_over_std"] > 2
     doc = json.loads((urdf.parent / "compliance.json").read_text())
     assert {a["name"] for a in doc["axes"]} == {"right_hip_flex_y", "right_hip_flex_x"}
+
+
+def test_campaign_identification_from_noisy_contacts_records(left_elastic):
+    """The campaign's path: contact records with their ankle wrenches (encoder noise 0.01 deg,
+    F/T noise 1 N and 0.1 N m), GLS with both noises propagated: the NEES of the 60 base
+    parameters lies inside chi2's 99.9 % interval and each compliance is within 4 std;
+    a record without wrenches is refused in one line."""
+    from scipy import stats
+
+    from planecal.campaign.identification_stage import identify_contacts, with_ankle_wrench
+
+    m, base = left_elastic
+    x = calib.GeometricErrors.sample(5).vector(m.space)
+    cols = [m.space.index(n) for n in m.chains["left"].compliance_names]
+    x[cols] = [1 / K_NM_PER_RAD, 1 / K_NM_PER_RAD]
+    xb_true = base.from_full(x)
+    truth = base.to_full(xb_true)
+    U = calib.contact_postures(m.chains["left"], truth, 60, seed=6)
+    rng = np.random.default_rng(7)
+    noise = calib.NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.01)), wrench_sigma_n=1.0,
+                             wrench_sigma_nm=0.1)
+    U[:, :15] += rng.normal(0, noise.encoder_sigma_rad, size=(60, 15))
+    U[:, 15:] += rng.normal(0, 1, size=(60, 6)) * np.repeat([1.0, 0.1], 3)
+    records = [{"side": "left", "row": i, "success": True, "q_encoders": list(u[:15]),
+                "ankle_wrenches": {"left": list(u[15:]), "right": [0.0] * 6}}
+               for i, u in enumerate(U)]
+    res, used, rejected, _ = identify_contacts(m, base, [with_ankle_wrench(c) for c in records],
+                                               noise)
+    lo, hi = stats.chi2.ppf([0.0005, 0.9995], base.n_base)
+    assert lo < res.nees(xb_true) < hi
+    idx = [list(base.independent).index(i) for i in cols]
+    assert np.all(np.abs(res.xb[idx] - xb_true[idx]) < 4 * res.std[idx])
+    assert np.all(res.std[idx] < 0.1 * xb_true[idx])
+    with pytest.raises(PlanecalError, match="without ankle wrenches"):
+        with_ankle_wrench({**records[0], "ankle_wrenches": None})

@@ -68,8 +68,9 @@ def stage_keys(sc: Scenario, seed: int) -> dict[str, str]:
          "pool": fingerprint("pool", sc.candidates, sc.bench),
          "identifiability": fingerprint("identifiability", sc.bench, seed)}
     k["contact"] = fingerprint("contact", k["truth"], k["pool"], sc.experiment, sc.bench, seed)
+    noise_only = dataclasses.replace(sc.identification, model="geometric")  # the predicted
     k["selection"] = fingerprint("selection", k["pool"], sc.selection, sc.experiment,
-                                 sc.identification, seed)  # the predicted accuracy's noise
+                                 noise_only, seed)  # accuracy's noise, whatever the model
     k["experiment"] = fingerprint("experiment", k["contact"], k["selection"])
     k["identification"] = fingerprint("identification", k["experiment"], sc.identification)
     k["validation"] = fingerprint("validation", k["identification"], sc.validation)

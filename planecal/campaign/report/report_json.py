@@ -80,6 +80,8 @@ def build_report(c: Campaign) -> dict:
             **{k: ident[k] for k in ("n_base", "weighting", "iterations", "converged", "reason",
                                      "condition_number", "chi2_per_dof")},
             "estimator": ident.get("estimator", "levenberg_marquardt"),
+            "model": ident.get("model", "geometric"),
+            **({"compliance": ident["compliance"]} if "compliance" in ident else {}),
         },
         "validation": validation,
         "recovery": r["identification"].recovery,

@@ -141,6 +141,16 @@ def identification_section(folder: Path, r: dict) -> list[str]:
             f"{num(i.get('chi2_per_dof'))}. Residual RMS on the calibration contacts (paper, "
             f"real TALOS: z 9.19 -> 2.88 mm):", ""]
     out += table(["chain", "model", "contacts [-]"] + [h for _, h in ZRP], rows)
+    comp = i.get("compliance") or {}
+    if comp:
+        out += ["Elastic model: hip compliances identified with the geometry from the ankle "
+                "F/T wrenches (stiffness k = 1 / compliance; a compliance <= 0 shows no "
+                "stiffness):", ""]
+        out += table(["axis", "stiffness [N m/rad]", "std [N m/rad]", "truth [N m/rad]",
+                      "compliance / std [-]"],
+                     [[name, c.get("estimate_nm_per_rad"), c.get("std_nm_per_rad"),
+                       c.get("truth_nm_per_rad", "rigid") or "rigid",
+                       c.get("compliance_over_std")] for name, c in comp.items()])
     rej = i.get("rejected") or []
     if rej:
         out += [f"{plural(len(rej), 'contact')} rejected as outliers (squared Mahalanobis "
