@@ -274,18 +274,14 @@ class ElasticChainModel(ChainModel):
             raise PlanecalError(f"{len(self.axes)} deflections expected; got {d.shape}")
         return np.array(self._fk_given(u, theta, d))
 
-    def _check_q(self, Q) -> np.ndarray:
-        Q = np.atleast_2d(np.asarray(Q, dtype=float))
-        if Q.ndim != 2 or Q.shape[1] != self.nq or Q.shape[0] == 0:
-            raise PlanecalError(
-                f"elastic chain {self.chain.side!r} postures must be (N, {self.nq}): 15 joint "
-                f"angles [rad] in chain order, then the ankle force [N] and moment [N m] in the "
-                f"sole frame; got shape {Q.shape}")
-        if not np.all(np.isfinite(Q)):
-            bad = np.argwhere(~np.isfinite(Q))[0]
-            raise PlanecalError(f"elastic chain {self.chain.side!r} posture {bad[0]} has a "
-                                f"non-finite value in column {bad[1]}")
-        return Q
+    def _layout(self) -> str:
+        return ("(elastic): 15 joint angles [rad] in chain order, then the ankle force [N] and "
+                "moment [N m] in the sole frame")
+
+    def _input_name(self, column: int) -> str:
+        if column < 15:
+            return super()._input_name(column)
+        return f"ankle wrench component {column - 15} (f_x, f_y, f_z, m_x, m_y, m_z)"
 
 
 def with_wrenches(Q: np.ndarray, W: np.ndarray) -> np.ndarray:

@@ -187,14 +187,21 @@ class ChainModel:
     def _check_q(self, Q) -> np.ndarray:
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         if Q.ndim != 2 or Q.shape[1] != self.nq or Q.shape[0] == 0:
-            raise PlanecalError(
-                f"chain {self.chain.side!r} postures must be (N, {self.nq}) joint angles [rad] in "
-                f"chain order {self.joint_names[0]}..{self.joint_names[-1]}; got shape {Q.shape}")
+            raise PlanecalError(f"chain {self.chain.side!r} postures must be (N, {self.nq}) "
+                                f"{self._layout()}; got shape {Q.shape}")
         if not np.all(np.isfinite(Q)):
             bad = np.argwhere(~np.isfinite(Q))[0]
             raise PlanecalError(f"chain {self.chain.side!r} posture {bad[0]} has a non-finite "
-                                f"angle for {self.joint_names[bad[1]]}")
+                                f"{self._input_name(bad[1])}")
         return Q
+
+    def _layout(self) -> str:
+        """What a posture's columns are, for error messages."""
+        return (f"joint angles [rad] in chain order {self.joint_names[0]}.."
+                f"{self.joint_names[-1]}")
+
+    def _input_name(self, column: int) -> str:
+        return f"angle for {self.joint_names[column]}"
 
     def _check_theta(self, theta) -> np.ndarray:
         if theta is None:
