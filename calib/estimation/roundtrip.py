@@ -21,7 +21,7 @@ from planecal.calib.estimation.residuals import residual_stats
 from planecal.calib.model.identifiability import BaseParameters, analyse
 from planecal.calib.model.noise import NoiseModel
 from planecal.calib.model.plane_contact import PlaneContactModel, build_model
-from planecal.calib.model.synthetic import contact_postures, encoder_readings
+from planecal.calib.model.synthetic import contact_postures, encoder_readings, project_onto_contact
 from planecal.models import CHAIN_NAMES, Bench
 from planecal.models.geometric_errors import ErrorSigmas, GeometricErrors
 
@@ -51,7 +51,8 @@ class RoundTrip:
 
 def truth_in_base(model: PlaneContactModel, base: BaseParameters, truth: GeometricErrors,
                   n_per_chain: int = 200, seed: int = 12345,
-                  extra: dict[str, float] | None = None) -> np.ndarray:
+                  extra: dict[str, float] | None = None,
+                  near: dict[str, np.ndarray] | None = None) -> np.ndarray:
     """Base parameters that best represent ``truth``: fitted to many exact true contacts.
 
     The remap keeps only independent parameters, so a full error vector is represented exactly
@@ -59,6 +60,12 @@ def truth_in_base(model: PlaneContactModel, base: BaseParameters, truth: Geometr
     converge to. Its residual is the model-representation floor (~1e-4 mm for TALOS).
     ``extra``: true values of a chain's extra (non-geometric) parameters, an elastic model's
     compliances [rad/(N m)]; missing ones are 0.
+    ``near``: postures per chain to make the exact contacts from (each projected onto the true
+    contact manifold, its load kept) instead of random draws. An elastic model needs it: at a
+    non-zero compliance the ground reaction's lever arms make some combinations that the base
+    (analysed at zero compliance) groups weakly visible, so the base cannot represent the truth
+    exactly, and its best representation depends on the loads; it is then taken where the
+    data are.
     """
     rng = np.random.default_rng(seed)
     extra = extra or {}
@@ -67,8 +74,12 @@ def truth_in_base(model: PlaneContactModel, base: BaseParameters, truth: Geometr
         own = getattr(cm, "extra_parameter_names", ())
         return np.r_[truth.chain_theta(s), [extra.get(n, 0.0) for n in own]]
 
-    post = {s: contact_postures(cm, theta(s, cm), n_per_chain, rng)
-            for s, cm in model.chains.items()}
+    if near is None:
+        post = {s: contact_postures(cm, theta(s, cm), n_per_chain, rng)
+                for s, cm in model.chains.items()}
+    else:
+        post = {s: project_onto_contact(cm, theta(s, cm), near[s]) for s, cm in model.chains.items()
+                if s in near}
     return solve(build_identification_problem(model, post, base=base)).xb
 
 

@@ -35,19 +35,33 @@ def contact_postures(true_model: ChainModel, theta_true: np.ndarray, n: int,
         if true_model.nq > nj:  # elastic: a load per posture, held while the joints move
             Q = np.hstack([Q, synthetic_wrenches(batch, rng)])
         tries += batch
-        for _ in range(30):  # Gauss-Newton with minimum-norm steps, projected on the limits
-            ev = true_model.evaluate(Q, theta_true)
-            if np.abs(ev.y).max() < tol:
-                break
-            Jq = ev.dy_dq[:, :, :nj]
-            JJt = np.einsum("nij,nkj->nik", Jq, Jq) + 1e-12 * np.eye(3)
-            step = np.einsum("nji,nj->ni", Jq, np.linalg.solve(JJt, ev.y[..., None])[..., 0])
-            Q[:, :nj] = np.clip(Q[:, :nj] - step, lo, hi)
+        Q = project_onto_contact(true_model, theta_true, Q, tol)
         y = true_model.measure(Q, theta_true)
         out.extend(Q[np.abs(y).max(axis=1) < tol])
     if len(out) < n:
         raise PlanecalError(f"only {len(out)} of {n} synthetic contacts converged in {tries} tries")
     return np.array(out[:n])
+
+
+def project_onto_contact(true_model: ChainModel, theta_true: np.ndarray, Q: np.ndarray,
+                         tol: float = 1e-13, iterations: int = 30) -> np.ndarray:
+    """Postures moved onto ``f_true(q) = 0`` from ``Q`` (joints only; an elastic posture keeps
+    its wrench): damped Gauss-Newton with minimum-norm steps, projected on the limits. Rows
+    that do not converge are returned as far as they got (check with ``measure``)."""
+    lim = joint_limits(true_model.model)
+    lo = np.array([lim[j][0] for j in true_model.joint_names])
+    hi = np.array([lim[j][1] for j in true_model.joint_names])
+    nj = len(lo)
+    Q = np.array(Q, dtype=float)
+    for _ in range(iterations):
+        ev = true_model.evaluate(Q, theta_true)
+        if np.abs(ev.y).max() < tol:
+            break
+        Jq = ev.dy_dq[:, :, :nj]
+        JJt = np.einsum("nij,nkj->nik", Jq, Jq) + 1e-12 * np.eye(3)
+        step = np.einsum("nji,nj->ni", Jq, np.linalg.solve(JJt, ev.y[..., None])[..., 0])
+        Q[:, :nj] = np.clip(Q[:, :nj] - step, lo, hi)
+    return Q
 
 
 def synthetic_wrenches(n: int, seed: int | np.random.Generator = 0) -> np.ndarray:

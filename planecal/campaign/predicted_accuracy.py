@@ -22,6 +22,7 @@ import numpy as np
 
 from planecal.calib import NoiseModel, analyse, build_model
 from planecal.calib.design.prediction import TWO_OVER_PI
+from planecal.calib.model.elastic import build_elastic_model
 from planecal.campaign.identification_stage import MAP_FALLBACK
 from planecal.models import get_chain
 
@@ -56,21 +57,24 @@ def selection_prediction(selection: dict, estimator: str, touch_floor: dict) -> 
 
 
 def played_prediction(bench, seed: int, covariance: np.ndarray, records: list[dict],
-                      floor_noise: NoiseModel, touch_floor: dict) -> dict:
+                      floor_noise: NoiseModel, touch_floor: dict, elastic: bool = False) -> dict:
     """The identification's covariance at the calibrated model's held validation postures
-    (``records``: the validation's, all three models held)."""
-    model = build_model(bench)
+    (``records``: the validation's, all three models held); ``elastic``: the identification's
+    model was the elastic one, evaluated at each hold's ankle wrench."""
+    model = build_elastic_model(bench) if elastic else build_model(bench)
     base = analyse(model, seed=seed)  # the identification's base (its remap is not involved)
     est, floor = [], []
     for side in model.space.chains:
-        Q = np.array([[r["calibrated"]["q_held"][j] for j in get_chain(side).joints]
-                      for r in records if r["side"] == side])
+        held = [r["calibrated"] for r in records if r["side"] == side]
+        Q = np.array([[h["q_held"][j] for j in get_chain(side).joints]
+                      + (list(h["ankle_wrenches"][side]) if elastic else []) for h in held])
         if not len(Q):
             continue
         st = model.evaluate({side: Q})
         Rb = base.regressor(st.J_x).reshape(-1, 3, base.n_base)
         est.append(np.einsum("nib,bc,nic->ni", Rb, covariance, Rb))
-        floor.append(floor_noise.joint_variance * np.einsum("nij,nij->ni", st.J_q, st.J_q))
+        Jq = st.J_q[:, :, :15]  # the encoders' share (the floor is the true model's)
+        floor.append(floor_noise.joint_variance * np.einsum("nij,nij->ni", Jq, Jq))
     if not est:
         return {}
     est, floor = np.concatenate(est), np.concatenate(floor)
@@ -108,7 +112,7 @@ def predicted_vs_achieved(c) -> dict:
     if paired and ident.is_file():
         cov = np.load(ident)["covariance"]
         out["played"] = played_prediction(c.bench, c.seed, cov, paired, c.noise_models()[1],
-                                          touch_floor)
+                                          touch_floor, c.sc.identification.model == "elastic")
     for name in ("selection", "played"):
         pred = out.get(name) or {}
         out[f"{name}_over_achieved"] = {

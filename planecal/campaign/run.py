@@ -211,7 +211,12 @@ class Campaign:
                    robot_name="talos_calibrated")
         truth = self.truth()
         true_c = self.true_compliance(model)
-        xb_true = truth_in_base(model, base, truth, seed=self.seed + 12345, extra=true_c)
+        near = None  # an elastic base represents the truth best where the data are
+        if elastic:
+            near = {s: np.array([c["q_encoders"] for c in used if c["side"] == s])
+                    for s in model.space.chains}
+        xb_true = truth_in_base(model, base, truth, seed=self.seed + 12345, extra=true_c,
+                                near=near)
         err = res.xb - xb_true
         self.work.write_npz("identification.npz", {
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
