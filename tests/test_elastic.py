@@ -357,3 +357,31 @@ def test_campaign_identification_from_noisy_contacts_records(left_elastic):
     assert np.all(res.std[idx] < 0.1 * xb_true[idx])
     with pytest.raises(PlanecalError, match="without ankle wrenches"):
         with_ankle_wrench({**records[0], "ankle_wrenches": None})
+
+
+def test_at_a_real_compliance_the_base_represents_the_truth_best_where_the_data_are(
+        left_elastic):
+    """The base is analysed at zero compliance, where it represents any truth exactly (as the
+    geometric one does, to 1e-9 um). At 1/2200 rad/(N m) the ground reaction's lever arms make
+    grouped geometric combinations weakly visible, so no base vector reproduces a full truth:
+    either remap leaves over 0.1 mm RMS on exact contacts (measured 0.14-0.15 mm); the
+    reference fitted at the data's own postures and loads (truth_in_base near=) reproduces
+    them better than one fitted at random ones."""
+    from planecal.calib.estimation.roundtrip import truth_in_base
+
+    m, base = left_elastic
+    truth = calib.GeometricErrors.sample(9)
+    names = m.chains["left"].compliance_names
+    extra = dict.fromkeys(names, 1 / K_NM_PER_RAD)
+    x = truth.vector(m.space)
+    x[[m.space.index(n) for n in names]] = 1 / K_NM_PER_RAD
+    U = calib.contact_postures(m.chains["left"], x, 40, seed=10)
+    sigma = np.array([calib.ErrorSigmas().sigma(n) for n in m.space.names])
+    out = {}
+    for label, b in (("paper", base), ("prior", base.with_prior_remap(sigma))):
+        at_random = truth_in_base(m, b, truth, n_per_chain=60, extra=extra)
+        at_data = truth_in_base(m, b, truth, extra=extra, near={"left": U})
+        out[label] = [1e6 * np.sqrt(np.mean(m.evaluate({"left": U}, b.to_full(xb), False).y ** 2))
+                      for xb in (at_random, at_data)]
+        assert out[label][1] < out[label][0]
+    assert min(out["paper"][1], out["prior"][1]) > 100.0  # um
