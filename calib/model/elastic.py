@@ -323,13 +323,14 @@ COMPLIANCE_FORMAT = "planecal-compliance/1"
 def stiffness_summary(compliance_rad_per_nm: float, std_rad_per_nm: float,
                       truth_nm_per_rad: float | None = None) -> dict:
     """One axis as people read it: stiffness k = 1 / c [N m/rad] and its std, first order
-    (std_k = std_c / c^2); infinite stiffness for a compliance <= 0 (rigid or not resolved)."""
+    (std_k = std_c / c^2); both None for a compliance <= 0 (rigid, or not resolved: the
+    compliance and its std say how far from zero it is)."""
     c, sc = float(compliance_rad_per_nm), float(std_rad_per_nm)
-    k = 1.0 / c if c > 0 else float("inf")
+    soft = c > 0
     out = {"compliance_rad_per_nm": c, "compliance_std_rad_per_nm": sc,
-           "estimate_nm_per_rad": k,
-           "std_nm_per_rad": sc / c**2 if c > 0 else float("inf"),
-           "compliance_over_std": c / sc if sc > 0 else float("inf")}
+           "estimate_nm_per_rad": 1.0 / c if soft else None,
+           "std_nm_per_rad": sc / c**2 if soft and np.isfinite(sc) else None,
+           "compliance_over_std": c / sc if sc > 0 else None}
     if truth_nm_per_rad is not None:
         out["truth_nm_per_rad"] = float(truth_nm_per_rad)
     return out
@@ -345,7 +346,8 @@ def compliance_document(model, compliance: dict[str, float], std: dict[str, floa
             summary = stiffness_summary(c, (std or {}).get(a.parameter, float("nan")))
             entry = {"name": a.name, "side": side, "kind": "hip_flex" if a.hip_flex else "joint",
                      "joint": a.joint, "axis": "xyz"[a.axis],
-                     **{k: (v if np.isfinite(v) else None) for k, v in summary.items()}}
+                     **{k: (v if v is None or np.isfinite(v) else None)
+                        for k, v in summary.items()}}
             axes.append(entry)
     return {
         "format": COMPLIANCE_FORMAT,
