@@ -56,8 +56,13 @@ def main() -> None:
                                        [data / f"{side}_validation.csv"], model=model,
                                        out=Path(tmp) / f"{side}_{model}" / "calibrated.urdf")
                 held = r[side]["validation"]["after"]["rms"]
+                after = r[side]["validation"]["after"]
                 rows.append({"chain": side, "model": model, "method": r["method"]["label"],
                              "held_out": held, "train": r[side]["train"]["after"]["rms"],
+                             "held_out_z_mean_std_mm": (after["mean"]["z_mm"],
+                                                        after["std"]["z_mm"]),
+                             "held_out_table_refitted": r[side]["validation_table_refitted"][
+                                 "after"]["rms"],
                              "held_out_z_by_spot_mm": spot_residuals(
                                  r, side, data / f"{side}_validation.csv"),
                              "compliance": r.get("compliance"),
@@ -73,6 +78,9 @@ def main() -> None:
             print(f"    {name}: k = " + ("rigid" if k is None else
                                          f"{k:.0f} +- {a['std_nm_per_rad']:.0f} N m/rad")
                   + f" (c / std = {a['compliance_over_std']:.1f})")
+        mean, std = row["held_out_z_mean_std_mm"]
+        print(f"    held-out z mean {mean:+.1f} mm, std {std:.1f} mm; table refitted: RMS z "
+              f"{row['held_out_table_refitted']['z_mm']:.2f} mm")
         print("    held-out z by spot [mm]: " + ", ".join(
             f"{s.split('_')[-1]} {v:+.1f}" for s, v in row["held_out_z_by_spot_mm"].items()))
     if args.json:
