@@ -385,3 +385,16 @@ def test_at_a_real_compliance_the_base_represents_the_truth_best_where_the_data_
                       for xb in (at_random, at_data)]
         assert out[label][1] < out[label][0]
     assert min(out["paper"][1], out["prior"][1]) > 100.0  # um
+
+
+@pytest.mark.parametrize("argv", [["identify", "--chain", "left", "--train", "x.csv", "--model",
+                                   "flexible"],
+                                  ["identifiability", "--model", "stiff"]])
+def test_an_unknown_model_is_bad_usage(argv, capsys):
+    from planecal.cli import main
+
+    with pytest.raises(SystemExit) as e:
+        main(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "geometric" in err and "elastic" in err
