@@ -13,7 +13,7 @@ KEYS = {"attempted", "succeeded", "failures", "true_z_mm_max", "true_tilt_deg_ma
 
 
 def test_contacts_json_reports_the_issue_keys_and_writes_the_series(tmp_path, capsys):
-    rc = main(["contacts", "--chain", "right", "--targets", "1", "--seed", "0", "--json",
+    rc = main(["contacts", "--chain", "right", "--targets", "1", "--seed", "1", "--json",
                "--out", str(tmp_path)])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0

@@ -133,14 +133,22 @@ def test_hip_pitch_deflects_under_gravity_as_the_compliance(truth):
 
 def test_hold_and_contact_still_work_and_show_the_unmodelled_error(flex_scene, truth,
                                                                    chain_models):
-    """With flexible hips a posture is held and a 3-point contact is played without MuJoCo
-    warnings; the true rigid model at the recorded encoders misses the true contact frame by
+    """With flexible hips a posture is held (reached along its certified contact motion, as
+    the campaign's validation does) and a 3-point contact is played without MuJoCo warnings;
+    the true rigid model at the recorded encoders misses the true contact frame by
     millimetres (the rigid scene: 20 um, `test_sim_contact`)."""
     rb = sim.SimRobot(flex_scene)
     rb.stand()
-    target = sim.random_targets(flex_scene.bench, "left", 1, 0)[0]
-    sol = sim.plan_goal(rb, "left", target)
-    pose = sim.hold_posture(rb, sol.q)
+    planner = sim.motion_planner(rb, sim.ContactOptions())
+    for seed in range(6):  # the first seeded target with a certified motion
+        target = sim.random_targets(flex_scene.bench, "left", 1, seed)[0]
+        sol = sim.plan_goal(rb, "left", target)
+        plan = planner.plan("left", sol.q)
+        if isinstance(plan, sim.ContactMotion):
+            break
+    assert isinstance(plan, sim.ContactMotion), plan
+    played = plan.played_from(rb.planning.model, rb.q_ref)
+    pose = sim.hold_posture(rb, sol.q, via=tuple(zip(played.waypoints, played.durations_s)))
     assert pose.ok, pose.detail
     assert max(abs(v) for v in sim.hip_flex_deflections_rad(flex_scene).values()) > 1e-3
     rb.stand()

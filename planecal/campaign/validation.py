@@ -26,7 +26,7 @@ import pinocchio as pin
 from planecal.calib import GeometricErrors, PlaneContactModel, random_postures
 from planecal.calib.estimation.residuals import COMPONENTS, to_display_units
 from planecal.campaign.experiment import contact_seed, goal_of, stand_seeded, stored
-from planecal.campaign.tracking import TRACKING_LIMIT_RAD, hold_tracking
+from planecal.campaign.tracking import TRACKING_LIMIT_RAD, LoadedChain, hold_tracking
 from planecal.campaign.workdir import WorkDir
 
 LABELS = ("nominal", "calibrated", "truth")
@@ -39,7 +39,8 @@ MAX_ATTEMPTS_FACTOR = 4.0
 def touch_validation(players, rows: dict[str, list[int]],
                      models: dict[str, GeometricErrors], work: WorkDir, seed: int, key: str,
                      wanted: int, max_attempts_factor: float = MAX_ATTEMPTS_FACTOR,
-                     progress: Callable[[str], None] | None = None) -> dict:
+                     progress: Callable[[str], None] | None = None,
+                     compliance: dict[str, dict[str, float]] | None = None) -> dict:
     """Plan and hold validation postures with each model; true z, roll, pitch errors.
 
     Each chain goes down its (seeded, unseen) rows until ``wanted`` postures were held with
@@ -61,12 +62,16 @@ def touch_validation(players, rows: dict[str, list[int]],
         players: the controllers (nominal planning model) on the true scene.
         models: label ("nominal", "calibrated", "truth") -> the errors that model believes in.
         rows: side -> unseen pool rows, in the order to try them.
+        compliance: label -> compliance values [rad/(N m)] of the labels that are elastic
+            models (`planecal.calib.model.elastic`): those plan and predict with the deflection
+            of the ankle wrench measured at the previous hold (`LoadedChain`).
     Returns:
         {"nominal" | "calibrated" | "truth_floor": {"mean_abs", "rms", "max_abs": {...}, "n",
          "failed"}, "prediction": {the same for the prediction errors}, "attempted",
          "held_by_all", "postures": [...]}, z in mm, roll and pitch in deg; the statistics are
         over the ``held_by_all`` postures that all three models held.
     """
+    compliance = compliance or {}
     sides = list(rows)
     cap = {s: int(max_attempts_factor * wanted) for s in sides}
     per_side: dict[str, list[dict]] = {s: [] for s in sides}
@@ -82,7 +87,7 @@ def touch_validation(players, rows: dict[str, list[int]],
         todo = [(s, row) for s in sides for row in batch[s]]
         done = {(s, row): stored(work, f"validation/{s}_{row:05d}.json", key)
                 for s, row in todo}
-        jobs = [("hold", s, row, label, dict(errors.values), seed)
+        jobs = [("hold", s, row, label, dict(errors.values), seed, compliance.get(label))
                 for s, row in todo if done[(s, row)] is None for label, errors in models.items()]
         results = players.run(jobs)
         for side, row in todo:
@@ -124,16 +129,22 @@ def certified_route(robot, side: str, q_goal: np.ndarray, limits) -> tuple:
 
 
 def hold_posture(robot, chain_model, pool, side: str, row: int, errors: GeometricErrors,
-                 seed: int, motion_limits=None) -> dict:
+                 seed: int, motion_limits=None, elastic=None, compliance=None) -> dict:
     """Pool row ``row`` planned with a model's chain (``errors``) and held from the standing
     robot with the row's own noise stream (the same for the three models: a paired test),
     reached through the waypoints of the row's certified contact motion (``motion_limits``:
-    the pool's)."""
+    the pool's). With ``compliance`` (an elastic model's values), the plan and the prediction
+    carry the deflection of the ankle wrench last measured (`LoadedChain`, ``elastic``: the
+    elastic chain models)."""
     stand_seeded(robot, contact_seed(seed + 1, side, row))
     q_row = goal_of(robot, pool, row)
     via = certified_route(robot, side, q_row, motion_limits)
-    m, detail, holds, err = hold_tracking(robot, chain_model, side, q_row,
-                                          errors.chain_theta(side), via)
+    theta = errors.chain_theta(side)
+    if compliance is not None:
+        ecm = elastic.chains[side]
+        chain_model = LoadedChain(ecm, side, robot.ankle_wrench(side))
+        theta = np.r_[theta, [compliance[n] for n in ecm.compliance_names]]
+    m, detail, holds, err = hold_tracking(robot, chain_model, side, q_row, theta, via)
     if m is None:
         return {"ok": False, "reason": "unreachable", "detail": detail}
     if not m.ok:
@@ -142,11 +153,15 @@ def hold_posture(robot, chain_model, pool, side: str, row: int, errors: Geometri
         return {"ok": False, "reason": "tracking", "holds": holds,
                 "detail": f"the chain's joints stay {1e3 * err:.2f} mrad from the plan"}
     true_zrp = np.asarray(m.z_roll_pitch[side])
-    predicted = chain_model.measure(m.q_chain[side][None], errors.chain_theta(side))[0]
+    if compliance is not None:
+        chain_model.observe(m)  # predict at the held posture's own load
+    predicted = chain_model.measure(m.q_chain[side][None], theta)[0]
     return {"ok": True, "z_roll_pitch_error": to_display_units(true_zrp[None])[0].tolist(),
             "holds": holds, "tracking_error_mrad": 1e3 * err,
             "prediction_error": to_display_units((predicted - true_zrp)[None])[0].tolist(),
-            "q_held": m.joint_encoders}
+            "q_held": m.joint_encoders,
+            "ankle_wrenches": None if m.ankle_wrenches is None else
+            {s: np.asarray(w).tolist() for s, w in m.ankle_wrenches.items()}}
 
 
 def _stats(errs: np.ndarray, failed: int) -> dict:

@@ -47,8 +47,8 @@ def check_workers(workers: int | None) -> int:
 
 
 def build_robot(experiment: ExperimentConfig, bench: Bench, truth: GeometricErrors):
-    """The controller on the true scene: the error-injected robot with the scenario's encoders
-    and hip-flex compliance."""
+    """The controller on the true scene: the error-injected robot with the scenario's encoders,
+    ankle F/T sensors and hip-flex compliance."""
     from planecal import sim
 
     e = experiment
@@ -56,7 +56,9 @@ def build_robot(experiment: ExperimentConfig, bench: Bench, truth: GeometricErro
                              resolution_rad=float(np.deg2rad(e.encoder_resolution_deg)))
     extra = ({"hip_flex_stiffness_nm_per_rad": e.hip_flex_stiffness_nm_per_rad}
              if e.hip_flex_stiffness_nm_per_rad > 0 else {})
-    scene = sim.build_scene(truth, bench, sim.SceneOptions(encoders=enc, **extra))
+    ft = sim.ForceTorqueOptions(force_sigma_n=e.ankle_ft_force_sigma_n,
+                                torque_sigma_nm=e.ankle_ft_torque_sigma_nm)
+    scene = sim.build_scene(truth, bench, sim.SceneOptions(encoders=enc, ankle_ft=ft, **extra))
     return sim.SimRobot(scene)
 
 
@@ -87,6 +89,7 @@ class _Player:
         self.spec = spec
         self.robot = build_robot(spec.experiment, spec.bench, GeometricErrors(spec.truth))
         self.chains = None
+        self.elastic = None
 
     def contact(self, side: str, row: int, seed: int) -> dict:
         """One contact of the experiment: its JSON summary and its time-series arrays."""
@@ -99,15 +102,20 @@ class _Player:
                 "worker_pid": os.getpid()}
 
     def hold(self, side: str, row: int, label: str, errors: dict[str, float],
-             seed: int) -> dict:
-        """One validation posture planned with one model's chain and held (`hold_posture`)."""
+             seed: int, compliance: dict[str, float] | None = None) -> dict:
+        """One validation posture planned with one model's chain (elastic with
+        ``compliance``) and held (`hold_posture`)."""
         from planecal.calib import build_model
+        from planecal.calib.model.elastic import build_elastic_model
         from planecal.campaign.validation import hold_posture
 
         if self.chains is None:
             self.chains = build_model(self.robot.scene.bench)
+        if compliance is not None and self.elastic is None:
+            self.elastic = build_elastic_model(self.robot.scene.bench)
         return hold_posture(self.robot, self.chains.chains[side], self.spec.pool, side, row,
-                            GeometricErrors(errors), seed, self.spec.motion_limits)
+                            GeometricErrors(errors), seed, self.spec.motion_limits,
+                            self.elastic, compliance)
 
     def run(self, job: tuple):
         kind, *args = job
