@@ -147,8 +147,7 @@ def test_hold_and_contact_still_work_and_show_the_unmodelled_error(flex_scene, t
         if isinstance(plan, sim.ContactMotion):
             break
     assert isinstance(plan, sim.ContactMotion), plan
-    played = plan.played_from(rb.planning.model, rb.q_ref)
-    pose = sim.hold_posture(rb, sol.q, via=tuple(zip(played.waypoints, played.durations_s)))
+    pose = sim.hold_posture(rb, sol.q, via=tuple(zip(plan.waypoints, plan.durations_s)))
     assert pose.ok, pose.detail
     assert max(abs(v) for v in sim.hip_flex_deflections_rad(flex_scene).values()) > 1e-3
     rb.stand()

@@ -117,15 +117,13 @@ def touch_validation(players, rows: dict[str, list[int]],
 
 def certified_route(robot, side: str, q_goal: np.ndarray, limits) -> tuple:
     """(posture, duration) waypoints of the contact motion to ``q_goal`` the pool certified,
-    the transfer posture last, as played from the robot's current stance (empty when there is
-    none: the hold then goes straight)."""
+    the transfer posture last (empty when there is none: the hold then goes straight)."""
     from planecal import sim
 
     plan = sim.motion_planner(robot, sim.ContactOptions(), limits).plan(side, q_goal)
     if not isinstance(plan, sim.ContactMotion):
         return ()
-    played = plan.played_from(robot.planning.model, robot.q_ref)
-    return tuple(zip(played.waypoints, played.durations_s))
+    return tuple(zip(plan.waypoints, plan.durations_s))
 
 
 def hold_posture(robot, chain_model, pool, side: str, row: int, errors: GeometricErrors,

@@ -22,7 +22,7 @@ from planecal.models import get_chain
 from planecal.sim.control.contact_result import PHASES, ContactResult, GroundTruth
 from planecal.sim.control.free_motion import FreeMotionEpisode
 from planecal.sim.control.monitor import Abort
-from planecal.sim.control.motion import PROJECT_ITERATIONS, ContactMotion
+from planecal.sim.control.motion import ContactMotion
 from planecal.sim.vec import cross3, norm
 from planecal.sim.world.geometry import polygon_margin_m
 from planecal.sim.world.ground_truth import contact_z_roll_pitch, table_contacts
@@ -60,13 +60,8 @@ class ContactEpisode(FreeMotionEpisode):
         pull the body drifts through the redundancy, and the recorded posture is not the one
         the selection chose)."""
         rb = self.robot
-        if self._descent is not None:  # the certified descent: transfer -> goal by the height
-            q_from, h0, h = self._descent
-            q_pull = pin.interpolate(rb.planning.model, q_from, self._q_goal,
-                                     float(np.clip(1.0 - h / h0, 0.0, 1.0)))
-        else:
-            q_pull = pin.interpolate(rb.planning.model, rb.q_ref, self._q_goal,
-                                     min(1.0, POSTURE_RATE * self.dt))
+        q_pull = pin.interpolate(rb.planning.model, rb.q_ref, self._q_goal,
+                                 min(1.0, POSTURE_RATE * self.dt))
         return self.twist_step(twist_local, q_posture=q_pull, posture_weight=CONTACT_POSTURE_WEIGHT)
 
     def descend(self, p_goal: np.ndarray, fast: bool = True) -> None:
@@ -80,13 +75,8 @@ class ContactEpisode(FreeMotionEpisode):
         count, speed = 0, 0.0
         dv = o.max_acceleration_m_s2 * self.dt
         rate = min(1.0, self.dt / o.running_tare_s)
-        q_from, h0 = self.robot.q_ref.copy(), max(self.height_above(p_goal), 1e-3)
         while count < o.n_force_samples:
             h = self.height_above(p_goal)
-            # the posture follows the certified descent (the transfer blended into the goal by
-            # the height gone): pulled at 3/s instead, the arm swung 0.9 rad/s at the start and
-            # its reaction tipped the centre of pressure out at the heel
-            self._descent = (q_from, h0, h) if fast else None
             target = o.lift_speed_m_s if fast and h > o.approach_height_m else o.descent_speed_m_s
             speed = float(np.clip(target, speed - dv, speed + dv))
             self.tick(self.contact_step(np.array([0, 0, -speed, 0, 0, 0])))
@@ -96,7 +86,6 @@ class ContactEpisode(FreeMotionEpisode):
             if h < -o.max_overtravel_m:
                 raise Abort("never_touched", f"{-1e3 * h:.0f} mm past the planned contact "
                                              f"without feeling the table")
-        self._descent = None
 
     def alignment_twist(self) -> np.ndarray:
         """Admittance of the 3-point phase: (v, omega) [m/s, rad/s] in the contact frame.
@@ -229,13 +218,7 @@ class ContactEpisode(FreeMotionEpisode):
         posture above the goal, then the contact at ``motion.q_goal``."""
         wall = time.perf_counter()
         self._limit_ticks = 0
-        self._descent = None
-        # the goal on the soles the robot holds, as the played waypoints are: the contact
-        # phases pull the body towards it, and unprojected it sat tens of mm of base (in the
-        # controller's model) from where the free motion ended, a pull at 0.09 m/s that
-        # tipped the centre of pressure out of the feet at the heel
-        self._q_goal = q_goal = self.ik.project(motion.q_goal, iterations=PROJECT_ITERATIONS,
-                                                comfort=False)
+        self._q_goal = q_goal = motion.q_goal
         recorded = (None, None, None)
         p_goal = self.robot.planning.contact_pose(q_goal, self.side)[:3, 3]
         bounds = contextlib.ExitStack()

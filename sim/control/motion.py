@@ -42,8 +42,8 @@ TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 WAYPOINT_S = 0.05
 """Spacing [s] of the sole-projected waypoints of joint motions (played linearly between)."""
-PROJECT_ITERATIONS = 8
-"""Sole-projection iterations per waypoint (the certificate bounds what is left)."""
+PROJECT_ITERATIONS = 6
+"""Sole-projection iterations per waypoint (from the last waypoint: ~1e-10 m in 3-6)."""
 MAX_SOLE_ERROR_M = 1e-5
 """Largest sole error [m, rad] a certified motion's waypoints may leave (the welds absorb ~um)."""
 CHECK_PER_WAYPOINT = 2
@@ -138,30 +138,10 @@ class ContactMotion:
     waypoints: tuple[np.ndarray, ...]
     durations_s: tuple[float, ...]
     check: MotionCheck
-    q_start: np.ndarray | None = None
-    """The stance the plan starts from."""
 
     @property
     def duration_s(self) -> float:
         return float(sum(self.durations_s))
-
-    def played_from(self, model, q_ref: np.ndarray) -> ContactMotion:
-        """The plan as the robot plays it from its own stance ``q_ref``: every posture moved by
-        the stance's offset from the planned one. The controller closes its legs on the
-        encoders (`SimRobot.track_closure`), and its model then puts the base tens of mm from
-        the nominal stance (43 mm on one truth) while the true CoM stays within ~10 mm of the
-        plan's; played unshifted, the legs took that offset on the way and the descent pulled
-        the body 40 mm back to the goal's base, out of the feet at the heel."""
-        if self.q_start is None:
-            return self
-        offset = pin.difference(model, self.q_start, q_ref)
-
-        def moved(q):
-            return pin.integrate(model, q, offset)
-
-        return ContactMotion(self.side, moved(self.q_goal), moved(self.q_transfer),
-                             tuple(moved(q) for q in self.waypoints), self.durations_s,
-                             self.check, q_ref.copy())
 
 
 def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: np.ndarray,
@@ -195,12 +175,10 @@ def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
                   duration_s: float) -> tuple[np.ndarray, list[np.ndarray]]:
     """The played form of a min-jerk joint motion: waypoint times [s] and the postures there,
     projected on the held soles (the reference is interpolated linearly between them). Each
-    projection starts from the interpolated posture and stays within the joint limits alone
-    (not the IK's comfort bounds: against the hip-roll comfort bound, 3 iterations once left a
-    4 mm sole error and a 0.53 rad leg jump at one waypoint). Not from the last waypoint: the
-    soles leave the base 6 free dimensions, and a projection continued from the last waypoint
-    drifts along them with the start, so the played path (from the robot's closed stance) ended
-    38 mm of base away from the certified one."""
+    projection starts from the last waypoint's base and legs, within the joint limits alone
+    (not the IK's comfort bounds): from the interpolated legs and against the hip-roll comfort
+    bound, 3 iterations once left a 4 mm sole error and a 0.53 rad leg jump at one waypoint (a
+    2 cm jump of the base that threw the centre of pressure out of the feet)."""
     model = ik.robot.model
     n_way = max(1, int(np.ceil(duration_s / WAYPOINT_S)))
     times = np.linspace(0.0, duration_s, n_way + 1)
@@ -208,7 +186,7 @@ def joint_segment(ik: WholeBodyIK, q_start: np.ndarray, q_target: np.ndarray,
     for t in times[1:]:
         way.append(ik.project(pin.interpolate(model, q_start, q_target,
                                               min_jerk(t / duration_s)),
-                              iterations=PROJECT_ITERATIONS, comfort=False))
+                              iterations=PROJECT_ITERATIONS, start=way[-1], comfort=False))
     return times, way
 
 
@@ -251,19 +229,16 @@ class MotionPlanner:
     def transfer_posture(self, side: str, q_goal: np.ndarray):
         """The posture with the hand above the goal along the table normal, at the transfer
         height (lower when the arm cannot reach higher), from the goal's IK branch; or the
-        rejection (reason, detail). The arm alone lifts the hand where it can (else the arm and
-        the torso, else the whole body): the descent is then an arm motion, with the body and
-        the CoM where the goal has them (a whole-body transfer pose left the body to be pulled
-        to the goal's during the descent, and two contacts in 59 tipped the centre of pressure
-        out of the feet there)."""
+        rejection (reason, detail). The arm alone lifts the hand where it can: the descent is
+        then an arm motion, with the body and the CoM where the goal has them (a whole-body
+        transfer pose left the body to be pulled to the goal's during the descent, and two
+        contacts in 59 tipped the centre of pressure out of the feet there)."""
         T_goal = self.planning.contact_pose(q_goal, side)
         n = self.planning.bench.table.plane_in_world()[:3, 2]
         o = self.o
-        arm = get_chain(side).arm_joints
-        arm_only = self.ik.active_indices(side, arm)
-        arm_torso = self.ik.active_indices(side, (*TORSO_JOINTS, *arm))
+        arm_only = self.ik.active_indices(side, get_chain(side).arm_joints)
         with self.ik.admitting(q_goal, com_margin_m=0.0):
-            for active in (arm_only, arm_torso, None):
+            for active in (arm_only, None):
                 for fraction in (1.0, 0.75, 0.5):
                     height = max(o.approach_height_m, fraction * o.transfer_height_m)
                     T = T_goal.copy()
@@ -274,10 +249,9 @@ class MotionPlanner:
                         gap = self._body_gap(sol.q, q_goal)
                         if gap <= self.limits.descent_body_rad:
                             return sol.q
-                        if active is None:
-                            return ("motion_unreachable", f"the transfer pose needs the body "
-                                                          f"{gap:.2f} rad from the goal's (> "
-                                                          f"{self.limits.descent_body_rad})")
+                        return ("motion_unreachable", f"the transfer pose needs the body "
+                                                      f"{gap:.2f} rad from the goal's (> "
+                                                      f"{self.limits.descent_body_rad})")
         if not sol.converged:
             return ("motion_unreachable", f"no transfer pose {1e3 * height:.0f} mm above the "
                                           f"goal (error {1e3 * sol.position_error_m:.2f} mm)")
@@ -350,7 +324,7 @@ class MotionPlanner:
                                       route, w)
                 if check.ok:
                     return ContactMotion(side, q_goal.copy(), q_transfer, tuple(way),
-                                         tuple(durations), check, q_start.copy())
+                                         tuple(durations), check)
                 first = first or check
         return first
 
@@ -473,20 +447,18 @@ class MotionPlanner:
 
     def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict
                         ) -> tuple[str, str] | None:
-        """At the goal, free (a validation hold, the instant before the touch) and under the
-        target contact force (the table pushes the hand up)."""
+        """At the goal under the target contact force (the table pushes the hand up)."""
         r = self.planning
         zero = np.zeros(r.nv)
         tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
         f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
-        for w, label in ((g, "free"), (g - np.r_[f, np.cross(p_hand, f)],
-                                       f"under {self.o.target_force_n:.0f} N")):
-            p = np.array([-w[4] / w[2], w[3] / w[2]])
-            m = polygon_margin_m(self.support, p)
-            worst["cop"] = min(worst["cop"], m)
-            if m < self.limits.cop_margin_m:
-                return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
-                                          f"at the goal, {label}")
+        w = g - np.r_[f, np.cross(p_hand, f)]
+        p = np.array([-w[4] / w[2], w[3] / w[2]])
+        m = polygon_margin_m(self.support, p)
+        worst["cop"] = min(worst["cop"], m)
+        if m < self.limits.cop_margin_m:
+            return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
+                                      f"at the goal under {self.o.target_force_n:.0f} N")
         return None

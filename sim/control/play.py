@@ -129,7 +129,7 @@ def _play_admitted(robot: SimRobot, side: str, q_goal: np.ndarray, o: ContactOpt
         return _failure(side, plan.reason, plan.detail)
     if robot.q_ref is None:
         robot.stand()
-    return ContactEpisode(robot, side, o).run(plan.played_from(robot.planning.model, robot.q_ref))
+    return ContactEpisode(robot, side, o).run(plan)
 
 
 def motion_planner(robot: SimRobot, o: ContactOptions, limits: MotionLimits | None = None
