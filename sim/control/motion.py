@@ -436,14 +436,19 @@ class MotionPlanner:
         T = dt * (len(samples) - 1)
         gravity, inertia = feet_wrenches(self.planning.model, self._data, samples)
         for g, i in zip(gravity, inertia):
-            w = g.vector + i.vector / T**2
-            p = np.array([-w[4] / w[2], w[3] / w[2]])
-            m = polygon_margin_m(self.support, p)
-            worst["cop"] = min(worst["cop"], m)
+            m = self._cop_margin(g.vector + i.vector / T**2, worst)
             if m < self.limits.cop_margin_m:
                 return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                                           f"on the path (< {1e3 * self.limits.cop_margin_m:.0f})")
         return None
+
+    def _cop_margin(self, wrench_world: np.ndarray, worst: dict) -> float:
+        """Margin [m] inside the feet of the floor centre of pressure of a world wrench the feet
+        apply (force, moment about the origin), kept in ``worst``."""
+        w = wrench_world
+        m = polygon_margin_m(self.support, np.array([-w[4] / w[2], w[3] / w[2]]))
+        worst["cop"] = min(worst["cop"], m)
+        return m
 
     def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict
                         ) -> tuple[str, str] | None:
@@ -454,10 +459,7 @@ class MotionPlanner:
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
         f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
-        w = g - np.r_[f, np.cross(p_hand, f)]
-        p = np.array([-w[4] / w[2], w[3] / w[2]])
-        m = polygon_margin_m(self.support, p)
-        worst["cop"] = min(worst["cop"], m)
+        m = self._cop_margin(g - np.r_[f, np.cross(p_hand, f)], worst)
         if m < self.limits.cop_margin_m:
             return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                                       f"at the goal under {self.o.target_force_n:.0f} N")
