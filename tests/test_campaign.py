@@ -67,6 +67,18 @@ def test_experiment_counts_add_up(report):
     assert e["declared_three_point_but_not"] <= 0.1 * e["succeeded"]
 
 
+def test_the_experiment_plays_the_motions_the_pool_certified(report):
+    """The experiment re-plans every selected candidate's motion with the pool's limits and
+    gets the pool's certificate back (nothing left unplayed), and certified motions play: on
+    this seed every contact (60 of 60 when measured; the bar leaves room for other machines'
+    last bits). Before the certificate the same campaign played 60 of 103."""
+    e = report["experiment"]
+    assert e["not_played"] == 0
+    assert e["true_three_point"] == e["succeeded"] - e["declared_three_point_but_not"]
+    assert e["succeeded"] >= 0.9 * e["attempted"]
+    assert sum(e["played_failures"].values()) == e["attempted"] - e["succeeded"]
+
+
 def test_calibration_lowers_residuals_and_validation_errors(report):
     """Residual RMS falls; on the unseen postures all three models held, the calibrated model
     touches closer to the table than the nominal one (true errors measured in MuJoCo) and
