@@ -253,7 +253,9 @@ def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, 
     """Engine test (round trips): interrupt (SIGINT) once the first run is written, resume:
     the finished run is kept as it was, the others run, the rows are complete."""
     study = tmp_path / "rt.toml"
-    study.write_text(ROUNDTRIP.format(seeds="[0, 1, 2, 3]", train="[30]"))  # room to interrupt
+    # 8 runs one at a time: under a loaded suite the study once ended (exit 0) before the
+    # SIGINT sent at its first row landed, with 2 runs and with 4
+    study.write_text(ROUNDTRIP.format(seeds=str(list(range(8))), train="[30]"))
     out = tmp_path / "out"
     env = _env(ray_tmp, PLANECAL_CACHE=str(tmp_path))  # worker folders: the test's own
     cmd = [sys.executable, "-m", "planecal.cli", "study", str(study), "--out", str(out),
@@ -270,14 +272,14 @@ def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, 
         os.killpg(first.pid, signal.SIGKILL)
     assert first.returncode == 130, err[-3000:]
     done = _rows(out)
-    assert 1 <= len(done) < 4
+    assert 1 <= len(done) < 8
     before = {k: (out / "runs" / k / "run.json").read_text() for k in done}
     p = _planecal("study", study, "--out", out, env=env)
     assert p.returncode == 2 and "--resume" in p.stderr  # a second plain run does not clobber
     p = _planecal("study", study, "--out", out, "--resume", env=env)
     assert p.returncode == 0, p.stderr[-3000:]
     rows = _rows(out)
-    assert list(rows) == [f"train=30__seed={s}" for s in range(4)]
+    assert list(rows) == [f"train=30__seed={s}" for s in range(8)]
     assert all(r["status"] == "ok" for r in rows.values())
     for k, text in before.items():  # not rerun: the same record, byte for byte
         assert (out / "runs" / k / "run.json").read_text() == text
