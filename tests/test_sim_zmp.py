@@ -5,7 +5,7 @@ import pinocchio as pin
 
 from planecal.sim.control.zmp import (
     NEAR_EDGE_SHIFT_M,
-    _floor_cop,
+    floor_cop,
     cop_limited_duration,
     feet_wrenches,
     planned_path,
@@ -30,7 +30,7 @@ def test_the_static_centre_of_pressure_is_the_com_ground_projection():
     gravity, _ = feet_wrenches(robot.model, data, path)
     for k, g in enumerate(gravity, start=1):
         com = pin.centerOfMass(robot.model, robot.model.createData(), path[k])
-        assert np.allclose(_floor_cop(g), com[:2], atol=1e-9)
+        assert np.allclose(floor_cop(g), com[:2], atol=1e-9)
 
 
 def test_the_duration_is_the_shortest_that_keeps_the_shift_within_the_bound():
@@ -39,8 +39,8 @@ def test_the_duration_is_the_shortest_that_keeps_the_shift_within_the_bound():
     gravity, inertia = feet_wrenches(robot.model, data, path)
 
     def shift(T):
-        return max(np.linalg.norm(_floor_cop(pin.Force(g.vector + i.vector / T**2))
-                                  - _floor_cop(g)) for g, i in zip(gravity, inertia))
+        return max(np.linalg.norm(floor_cop(pin.Force(g.vector + i.vector / T**2))
+                                  - floor_cop(g)) for g, i in zip(gravity, inertia))
 
     T = cop_limited_duration(robot.model, data, path, 0.01, 0.1)
     assert T > 0.1  # the torso pitch moves the CoM: the bound is active
@@ -58,15 +58,15 @@ def test_a_support_polygon_only_lengthens_the_motion_and_keeps_the_cop_inside_it
     gravity, inertia = feet_wrenches(robot.model, data, path)
     free = cop_limited_duration(robot.model, data, path, 0.05, 0.1)
     # a narrow strip around the static CoPs: the margin, not the shift, sets the duration
-    static = np.array([_floor_cop(g) for g in gravity])
+    static = np.array([floor_cop(g) for g in gravity])
     lo, hi = static.min(axis=0) - 0.03, static.max(axis=0) + 0.03
     support = np.array([lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])  # CCW
     T = cop_limited_duration(robot.model, data, path, 0.05, 0.1, support, edge_margin_m=0.025)
     assert T > free
     for g, i in zip(gravity, inertia):
-        p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
+        p = floor_cop(pin.Force(g.vector + i.vector / T**2))
         assert polygon_margin_m(support, p) >= min(0.025, polygon_margin_m(
-            support, _floor_cop(g)) - NEAR_EDGE_SHIFT_M) - 1e-9
+            support, floor_cop(g)) - NEAR_EDGE_SHIFT_M) - 1e-9
 
 
 def test_the_ik_keeps_the_shoulder_away_from_the_torso():

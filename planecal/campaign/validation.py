@@ -127,16 +127,15 @@ def certified_route(robot, side: str, q_goal: np.ndarray, limits) -> tuple:
 
 
 def hold_posture(robot, chain_model, pool, side: str, row: int, errors: GeometricErrors,
-                 seed: int, motion_limits=None, elastic=None, compliance=None) -> dict:
+                 seed: int, via: tuple = (), elastic=None, compliance=None) -> dict:
     """Pool row ``row`` planned with a model's chain (``errors``) and held from the standing
     robot with the row's own noise stream (the same for the three models: a paired test),
-    reached through the waypoints of the row's certified contact motion (``motion_limits``:
-    the pool's). With ``compliance`` (an elastic model's values), the plan and the prediction
-    carry the deflection of the ankle wrench last measured (`LoadedChain`, ``elastic``: the
-    elastic chain models)."""
+    reached through ``via`` (the row's `certified_route`, the same for the three models). With
+    ``compliance`` (an elastic model's values), the plan and the prediction carry the
+    deflection of the ankle wrench last measured (`LoadedChain`, ``elastic``: the elastic
+    chain models)."""
     stand_seeded(robot, contact_seed(seed + 1, side, row))
     q_row = goal_of(robot, pool, row)
-    via = certified_route(robot, side, q_row, motion_limits)
     theta = errors.chain_theta(side)
     if compliance is not None:
         ecm = elastic.chains[side]

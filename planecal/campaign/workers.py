@@ -90,6 +90,7 @@ class _Player:
         self.robot = build_robot(spec.experiment, spec.bench, GeometricErrors(spec.truth))
         self.chains = None
         self.elastic = None
+        self._routes: dict[tuple[str, int], tuple] = {}
 
     def contact(self, side: str, row: int, seed: int) -> dict:
         """One contact of the experiment: its JSON summary and its time-series arrays."""
@@ -107,14 +108,19 @@ class _Player:
         ``compliance``) and held (`hold_posture`)."""
         from planecal.calib import build_model
         from planecal.calib.model.elastic import build_elastic_model
-        from planecal.campaign.validation import hold_posture
+        from planecal.campaign.experiment import goal_of
+        from planecal.campaign.validation import certified_route, hold_posture
 
         if self.chains is None:
             self.chains = build_model(self.robot.scene.bench)
         if compliance is not None and self.elastic is None:
             self.elastic = build_elastic_model(self.robot.scene.bench)
+        if (side, row) not in self._routes:  # planned once for the three models' holds
+            self._routes[(side, row)] = certified_route(
+                self.robot, side, goal_of(self.robot, self.spec.pool, row),
+                self.spec.motion_limits)
         return hold_posture(self.robot, self.chains.chains[side], self.spec.pool, side, row,
-                            GeometricErrors(errors), seed, self.spec.motion_limits,
+                            GeometricErrors(errors), seed, self._routes[(side, row)],
                             self.elastic, compliance)
 
     def run(self, job: tuple):

@@ -12,7 +12,6 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.models import get_chain
-from planecal.models.chains import TORSO_JOINTS, classify_joint
 from planecal.sim.control.contact_result import TimeSeries
 from planecal.sim.control.monitor import Abort, Monitor
 from planecal.sim.ik.types import Task
@@ -64,8 +63,6 @@ class Episode:
         self._triangle_normals = inward_normals(self._triangle)
         self._rho = g.fingertip_circle_m
         self._zmp_data = robot.planning.model.createData()
-        self._body_v = np.array([robot.planning.idx_v(j) for j in robot.planning.joint_names
-                                 if classify_joint(j).role == "leg" or j == TORSO_JOINTS[1]])
 
     # ---- one control tick ----------------------------------------------------------------
 

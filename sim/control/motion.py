@@ -1,17 +1,16 @@
 """The motion a contact plays, planned and certified before the robot moves.
 
 A contact's free motion goes from the standing posture to the transfer posture above the goal
-through zero or one via posture, each segment a min-jerk joint motion projected on the held soles
+through at most one via posture, each segment a min-jerk joint motion projected on the held soles
 (`FreeMotionEpisode.joint_move`), timed by the joint, body and hand speed bounds and the planned
 centre of pressure (`planecal.sim.control.zmp`). The hand then descends along the table normal to
-the goal. `MotionPlanner.plan` tries a few routes (direct; the arm first, then the body; the body
-first, then the arm) and certifies each on the nominal model along the timed path as it will be
-played: clearances (robot-robot and robot-table, the touching fingertips included until the
-descent), the centre of pressure with inertia and, at the goal, the contact force, inside the
-feet by a margin, joint limits and the torso's and arm's gravity torques. The candidate pool keeps
-only certified candidates and the experiment plays the same plan (same waypoints, same
-durations), so that a certified contact fails only for what the plan cannot see (the true
-geometry, compliance, contact dynamics, noise).
+the goal. `MotionPlanner.plan` tries a few routes (`ROUTES`) and certifies each on the nominal
+model along the timed path as it will be played: clearances (robot-robot and robot-table, the
+touching fingertips included until the descent), the centre of pressure with inertia and, at the
+goal, the contact force, inside the feet by a margin, joint limits and the torso's and arm's
+gravity torques. The candidate pool keeps only certified candidates and the experiment plays the
+same plan (same waypoints, same durations), so that a certified contact fails only for what the
+plan cannot see (the true geometry, compliance, contact dynamics, noise).
 """
 
 from __future__ import annotations
@@ -23,7 +22,13 @@ import pinocchio as pin
 
 from planecal.models import get_chain
 from planecal.models.chains import TORSO_JOINTS, classify_joint
-from planecal.sim.control.zmp import cop_limited_duration, feet_wrenches, min_jerk, planned_path
+from planecal.sim.control.zmp import (
+    cop_limited_duration,
+    feet_wrenches,
+    floor_cop,
+    min_jerk,
+    planned_path,
+)
 from planecal.sim.ik.planning_model import PlanningModel
 from planecal.sim.ik.types import IKOptions
 from planecal.sim.ik.whole_body_ik import WholeBodyIK
@@ -60,7 +65,8 @@ torso; the legs and torso first, then the arms; through a pose with the hand `RA
 (over the table's edge)."""
 MOTION_REJECTIONS = ("motion_unreachable", "motion_torque", "motion_joint_limit",
                      "motion_collision", "motion_balance")
-"""Why a motion is not certified (the first failing check of the last route tried)."""
+"""Why a motion is not certified (the checks every route shares, else the direct route's first
+failing check)."""
 
 
 @dataclass(frozen=True)
@@ -77,7 +83,6 @@ class MotionLimits:
         hand_table_clearance_m: distance [m] both hands keep from the table during the free
             motion (until the descent): the true hand is tens of mm off the nominal one with
             the default injected errors (up to ~70 mm in height).
-
         joint_margin_rad: distance [rad] every joint keeps from its limits all along, the goal
             included: the true joints sit up to 1.5 deg (3 sigma) off the nominal ones, and a
             transfer pose 14-22 mrad from the wrist's limits ran the true joint into its stop
@@ -108,16 +113,6 @@ class MotionCheck:
     clearance_min_m: float = np.nan
     torque_ratio_max: float = np.nan
 
-    def to_json_dict(self) -> dict:
-        return {"ok": self.ok, "reason": self.reason, "detail": self.detail, "route": self.route,
-                "cop_margin_min_m": _finite(self.cop_margin_min_m),
-                "clearance_min_m": _finite(self.clearance_min_m),
-                "torque_ratio_max": _finite(self.torque_ratio_max)}
-
-
-def _finite(x: float) -> float | None:
-    return float(x) if np.isfinite(x) else None
-
 
 @dataclass(frozen=True)
 class ContactMotion:
@@ -145,8 +140,7 @@ class ContactMotion:
 
 
 def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: np.ndarray,
-                  side: str, support: np.ndarray, span_m: float = 0.0, span_rad: float = 0.0,
-                  data: pin.Data | None = None) -> float:
+                  side: str, support: np.ndarray, data: pin.Data | None = None) -> float:
     """Duration [s] of a min-jerk free motion: bounded joint speeds (the legs and the torso
     pitch, which carry the CoM, slower), bounded hand speeds, and slow enough that the planned
     centre of pressure (inertia and angular momentum included) stays within
@@ -154,10 +148,9 @@ def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: 
     model = ik.robot.model
     dq = np.abs(pin.difference(model, q_from, q_to))
     body = _body_indices(ik.robot)
-    if span_m == 0.0 and span_rad == 0.0:
-        T0, T1 = (pin.SE3(ik.robot.contact_pose(q, side)) for q in (q_from, q_to))
-        d = pin.log6(T0.actInv(T1)).vector
-        span_m, span_rad = float(np.linalg.norm(d[:3])), float(np.linalg.norm(d[3:]))
+    T0, T1 = (pin.SE3(ik.robot.contact_pose(q, side)) for q in (q_from, q_to))
+    d = pin.log6(T0.actInv(T1)).vector
+    span_m, span_rad = float(np.linalg.norm(d[:3])), float(np.linalg.norm(d[3:]))
     t_kin = max(o.min_free_duration_s, 1.875 * dq[6:].max() / o.free_speed_rad_s,
                 1.875 * dq[body].max() / o.body_speed_rad_s,
                 1.875 * span_m / o.hand_speed_m_s, 1.875 * span_rad / o.hand_speed_rad_s)
@@ -436,17 +429,16 @@ class MotionPlanner:
         T = dt * (len(samples) - 1)
         gravity, inertia = feet_wrenches(self.planning.model, self._data, samples)
         for g, i in zip(gravity, inertia):
-            m = self._cop_margin(g.vector + i.vector / T**2, worst)
+            m = self._cop_margin(pin.Force(g.vector + i.vector / T**2), worst)
             if m < self.limits.cop_margin_m:
                 return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                                           f"on the path (< {1e3 * self.limits.cop_margin_m:.0f})")
         return None
 
-    def _cop_margin(self, wrench_world: np.ndarray, worst: dict) -> float:
+    def _cop_margin(self, wrench_world: pin.Force, worst: dict) -> float:
         """Margin [m] inside the feet of the floor centre of pressure of a world wrench the feet
-        apply (force, moment about the origin), kept in ``worst``."""
-        w = wrench_world
-        m = polygon_margin_m(self.support, np.array([-w[4] / w[2], w[3] / w[2]]))
+        apply (`floor_cop`), kept in ``worst``."""
+        m = polygon_margin_m(self.support, floor_cop(wrench_world))
         worst["cop"] = min(worst["cop"], m)
         return m
 
@@ -459,7 +451,7 @@ class MotionPlanner:
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
         f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
-        m = self._cop_margin(g - np.r_[f, np.cross(p_hand, f)], worst)
+        m = self._cop_margin(pin.Force(g - np.r_[f, np.cross(p_hand, f)]), worst)
         if m < self.limits.cop_margin_m:
             return "motion_balance", (f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                                       f"at the goal under {self.o.target_force_n:.0f} N")

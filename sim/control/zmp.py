@@ -34,7 +34,7 @@ def min_jerk(s: float) -> float:
     return s**3 * (10 - 15 * s + 6 * s**2)
 
 
-def _floor_cop(wrench_world: pin.Force) -> np.ndarray:
+def floor_cop(wrench_world: pin.Force) -> np.ndarray:
     """(x, y) [m] on the floor z = 0 of a world wrench (moment about the world origin)."""
     f, n = wrench_world.linear, wrench_world.angular
     return np.array([-n[1] / f[2], n[0] / f[2]])
@@ -75,13 +75,13 @@ def cop_limited_duration(model: pin.Model, data: pin.Data, path: list[np.ndarray
     reach whose static CoP is near an edge has less room for the shift. Bisection: the
     shift falls monotonically with the duration."""
     gravity, inertia = feet_wrenches(model, data, path)
-    static = [_floor_cop(g) for g in gravity]
+    static = [floor_cop(g) for g in gravity]
     need = [0.0 if support is None else
             min(edge_margin_m, polygon_margin_m(support, p) - NEAR_EDGE_SHIFT_M) for p in static]
 
     def fits(T: float) -> bool:
         for g, i, p0, m in zip(gravity, inertia, static, need):
-            p = _floor_cop(pin.Force(g.vector + i.vector / T**2))
+            p = floor_cop(pin.Force(g.vector + i.vector / T**2))
             if np.linalg.norm(p - p0) > max_cop_shift_m or \
                     (support is not None and polygon_margin_m(support, p) < m):
                 return False

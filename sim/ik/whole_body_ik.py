@@ -361,7 +361,7 @@ class WholeBodyIK:
         r.forward(q)
         T = r.data.oMf[r.frame_id(get_chain(side).contact_frame)].homogeneous
         e = contact_error(T, T_world_contact)
-        foot = max(np.abs(contact_error(r.data.oMf[fid], Tf)).max() for fid, Tf in self.feet)
+        foot = self.sole_error(q)
         z_t = T_world_contact[:3, 2]
         tilt = float(np.arctan2(np.linalg.norm(np.cross(T[:3, 2], z_t)), T[:3, 2] @ z_t))
         return IKSolution(q, False, float(np.linalg.norm(T[:3, 3] - T_world_contact[:3, 3])),
