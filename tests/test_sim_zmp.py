@@ -5,9 +5,9 @@ import pinocchio as pin
 
 from planecal.sim.control.zmp import (
     NEAR_EDGE_SHIFT_M,
-    floor_cop,
     cop_limited_duration,
     feet_wrenches,
+    floor_cop,
     planned_path,
 )
 from planecal.sim.ik.planning_model import PlanningModel
