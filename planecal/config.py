@@ -131,13 +131,18 @@ class IdentificationConfig:
     ``model``: "geometric" (default), or "elastic": the chain model with both hip-flex
     compliances of each leg (`planecal.calib.model.elastic`), loaded by the ankle F/T wrench
     recorded with each contact; the F/T noise joins the encoders' in the GLS weights.
+
+    ``contact_z_sigma_mm``, ``contact_tilt_sigma_deg``: the scatter of a settled 3-point contact
+    about the table plane, beyond the encoders'. The defaults are what the simulated contacts
+    give: true height rms 0.011 mm, tilt rms 0.003 deg, and with them the NEES of three `quick`
+    seeds is 128, 109 and 116 for 114 dof (it was 83, 70 and 74 at 0.05 mm / 0.005 deg).
     """
 
     model: Literal["geometric", "elastic"] = "geometric"
     weighting: Weighting = "gls"
     remap: Remap = "prior"
-    contact_z_sigma_mm: float = field(default=0.05, metadata=within(0.0, 50.0))
-    contact_tilt_sigma_deg: float = field(default=0.005, metadata=within(0.0, 10.0))
+    contact_z_sigma_mm: float = field(default=0.012, metadata=within(0.0, 50.0))
+    contact_tilt_sigma_deg: float = field(default=0.004, metadata=within(0.0, 10.0))
 
     def noise(self, experiment: ExperimentConfig, samples_averaged: int = 1) -> NoiseModel:
         """The noise of one recorded posture: white encoder (and ankle F/T) noise averaged over
