@@ -9,6 +9,7 @@ from planecal.sim.candidates.collision import (
     CollisionScene,
     finger_name,
     finger_segments_in_tool,
+    hand_prefixes,
 )
 from planecal.sim.candidates.posture_ik import PostureIK
 
@@ -98,3 +99,36 @@ def test_the_sphere_bounded_search_finds_the_all_pairs_minimum_whatever_the_quer
     for i in rng.permutation(len(Q)):
         c = sc.clearance(Q[i], sides[i])
         assert (c.self_m, c.table_m) == ref[i]
+
+
+def test_along_a_path_the_coherence_bound_keeps_the_capped_minimum(collision_scene):
+    """Queried along a path in small steps (as the motion certificate does), each clearance,
+    capped, equals the capped minimum over every pair computed on fresh geometry data: the
+    bound from the previous query's distances less the motion since skips only pairs that are
+    farther than the minimum."""
+    import pinocchio as pin
+
+    sc = collision_scene
+    rng = np.random.default_rng(11)
+    q0 = np.r_[half_sitting_base_pose(), _q(sc, half_sitting())]
+    q1 = np.r_[q0[:7], q0[7:] + rng.normal(0.0, 0.5, q0.size - 7)]
+    names = [(sc.geom.geometryObjects[cp.first].name, sc.geom.geometryObjects[cp.second].name)
+             for cp in sc.geom.collisionPairs]
+    prefixes = (*hand_prefixes("left"), *hand_prefixes("right"), "left_bench", "right_bench")
+    hands = [k for k, pair in enumerate(names)
+             if "table" in pair and any(n.startswith(prefixes) for n in pair)]
+    cap, hand_cap = 0.01, 0.07
+    sc.clearance(q1, None)  # a far posture first: the path starts with a jump
+    mins = []
+    for s in np.linspace(0.0, 1.0, 41):
+        q = pin.interpolate(sc.model, q0, q1, s)
+        gd = pin.GeometryData(sc.geom)
+        pin.computeDistances(sc.model, sc.data, sc.geom, gd, q)
+        d = np.array([r.min_distance for r in gd.distanceResults])
+        table = [k for k, pair in enumerate(names) if "table" in pair]
+        c = sc.clearance(q, None, cap_m=cap, hand_cap_m=hand_cap)
+        assert c.self_m == min(cap, d[:sc.n_pairs[0]].min())
+        assert c.table_m == min(cap, d[table].min())
+        assert c.hand_table_m == min(hand_cap, d[hands].min()), names[int(np.argmin(d[hands]))]
+        mins.append(d[:sc.n_pairs[0]].min())
+    assert min(mins) < cap < max(mins)  # the path passes below the cap and above it

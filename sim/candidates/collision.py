@@ -21,6 +21,13 @@ pair's distance is bounded below by its bounding spheres' distance, and pairs ar
 order of that bound until the bound passes the smallest distance found (~53 of 811 pairs on pool
 postures; the same minimum as all pairs, 2.8 -> 0.64 ms per posture, measured; most of the old
 time was building fresh geometry data per query and reading back every pair's result).
+
+Along a path the bound is tighter still: a pair's distance computed at the previous query, less
+how far each of its two geometries can have moved since (its bounding sphere's centre shift plus
+``2 sin(angle / 2)`` times its radius for the rotation), bounds it below too. The motion
+certificate's samples are 25 ms apart: of the exact distances the sphere bound alone asked for,
+99.9 % came out above the 10 mm cap (measured on 4 quick-pool motions), and those are what the
+coherence bound skips. The minimum is the same (a skipped pair is provably farther than it).
 """
 
 from __future__ import annotations
@@ -169,6 +176,8 @@ class CollisionScene:
                                            or self._names[pairs[k, 1]].startswith(hands)])
         self._self_pairs = np.arange(self._n_self)
         self._gd = pin.GeometryData(self.geom)
+        self._lower = np.full(len(pairs), -np.inf)  # each pair's distance bound from coherence
+        self._last = None  # (rotations, sphere centres) of the geometries at the last query
         request = self._gd.distanceRequests[0]
         self._fresh_guess = (request.cached_gjk_guess.copy(),
                              request.cached_support_func_guess.copy())
@@ -234,7 +243,7 @@ class CollisionScene:
         for k in pairs[np.argsort(bound[pairs], kind="stable")]:
             if bound[k] > best + BOUND_SLACK_M:
                 break
-            d = self._pair_distance(k)
+            d = self._lower[k] = self._pair_distance(k)
             if d < best:
                 best, best_k = d, int(k)
         return best, best_k
@@ -254,11 +263,7 @@ class CollisionScene:
         side = None if contact_side is None else get_chain(contact_side).side
         pin.updateGeometryPlacements(self.model, self.data, self.geom, self._gd,
                                      np.asarray(q_free_flyer, dtype=float))
-        centers = np.array([M.rotation @ c + M.translation
-                            for M, c in zip(self._gd.oMg, self._sphere_center)])
-        r = self._sphere_radius
-        bound = (np.linalg.norm(centers[self._first] - centers[self._second], axis=1)
-                 - r[self._first] - r[self._second])
+        bound = self._bounds()
         self_m, k_self = self._smallest(self._self_pairs, bound, cap_m)
         table_m, k_table = self._smallest(self._table_pairs[side], bound, cap_m)
         if hand_cap_m is None:
@@ -266,6 +271,24 @@ class CollisionScene:
         hand_m, k_hand = self._smallest(self._hand_table_pairs, bound, hand_cap_m)
         return Clearance(self_m, table_m, self._pair(k_self), self._pair(k_table), hand_m,
                          self._pair(k_hand))
+
+    def _bounds(self) -> np.ndarray:
+        """Lower bound [m] of every pair's distance at the current placements: the larger of
+        its bounding spheres' distance and its last exact distance less the motion since."""
+        R = np.array([M.rotation for M in self._gd.oMg])
+        centers = np.einsum("gij,gj->gi", R, self._sphere_center) + \
+            np.array([M.translation for M in self._gd.oMg])
+        r = self._sphere_radius
+        bound = (np.linalg.norm(centers[self._first] - centers[self._second], axis=1)
+                 - r[self._first] - r[self._second])
+        if self._last is not None:
+            R0, c0 = self._last
+            chord = np.sqrt(np.clip(3.0 - np.einsum("gij,gij->g", R, R0), 0.0, None))
+            moved = np.linalg.norm(centers - c0, axis=1) + chord * r + 1e-9
+            self._lower -= moved[self._first] + moved[self._second]
+            bound = np.maximum(bound, self._lower)
+        self._last = (R, centers)
+        return bound
 
     def _pair(self, k: int) -> tuple[str, str]:
         if k < 0:
