@@ -13,9 +13,10 @@ from planecal.sim.candidates import ACCEPTED, REJECTIONS, CandidatesConfig, gene
 from planecal.sim.candidates.verify import CLEARANCE_TOLERANCE_M, CONTACT_TOLERANCE, verify_pool
 
 PAPER = Path(__file__).parents[1] / "scenarios" / "paper.toml"
-TEST_PER_CHAIN = 72
-"""The paper scenario at 4 candidates per target (its 18 targets per chain): 144 candidates,
-each with its contact motion certified (~0.5 s of the ~1 s per candidate); ~80 s on 2 cores.
+TEST_PER_CHAIN = 36
+"""The paper scenario at 2 candidates per target (its 18 targets per chain): 72 candidates,
+each with its contact motion certified (~0.3 s of the ~0.8 s per candidate); the module took
+97 s on the loaded 2-core dev machine (the 144-candidate version 205 s).
 The full 1500 per chain is verified by scripts/verify_pool.py."""
 TINY = CandidatesConfig(per_chain=4, chains=("left",), target_grid=(1, 2), probe_attempts=6)
 

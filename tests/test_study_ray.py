@@ -194,22 +194,33 @@ def test_cluster_study_with_token_auth_gives_the_same_rows(ray_head, tmp_path, r
     """Engine test (round trips, to keep the suite short; the campaign kind against a head was
     run by hand, with a worker killed mid-run): the same study against the head (joined with
     --address and the head's token) gives the rows of a fresh local Ray; the heavy files stay
-    on the node's own cache without --collect; a wrong token is refused in one line."""
+    on the node's own cache without --collect; a wrong token is refused in one line. One cell
+    cannot identify (1 training contact per chain for 114 base parameters): its rows say why,
+    the other runs finish, the command exits 1."""
     address, env, node_cache = ray_head
     study = tmp_path / "rt.toml"
-    study.write_text(ROUNDTRIP.format(seeds="[0, 1]", train="[30]"))
+    study.write_text(ROUNDTRIP.format(seeds="[0, 1]", train="[1, 30]"))
     local = tmp_path / "local"
     p = _planecal("study", study, "--out", local, env=_env(ray_tmp, PLANECAL_CACHE=str(tmp_path)))
-    assert p.returncode == 0, p.stderr[-3000:]
+    assert p.returncode == 1, p.stderr[-3000:]
     out = tmp_path / "cluster"
     p = _planecal("study", study, "--out", out, "--address", address, env=env)
-    assert p.returncode == 0, p.stderr[-3000:]
-    assert _untimed(_rows(out)) == _untimed(_rows(local))
-    assert len(_rows(out)) == 2 and all(r["status"] == "ok" for r in _rows(out).values())
-    for run_id in _rows(out):
-        rec = json.loads((out / "runs" / run_id / "run.json").read_text())
-        assert (out / "runs" / run_id / "report.json").is_file()
+    assert p.returncode == 1, p.stderr[-3000:]
+    rows = _rows(out)
+    assert _untimed(rows) == _untimed(_rows(local))
+    assert list(rows) == [f"train={t}__seed={s}" for t in (1, 30) for s in (0, 1)]
+    for seed in (0, 1):
+        bad, good = rows[f"train=1__seed={seed}"], rows[f"train=30__seed={seed}"]
+        assert bad["status"] == "error" and "need at least 38 postures" in bad["error"]
+        assert bad["roundtrip.train"] == 1 and bad["nees"] is None
+        assert good["status"] == "ok" and good["error"] == "" and good["dof"] == 114
+        assert good["validation_calibrated_z_mm"] < good["validation_nominal_z_mm"]
+        rec = json.loads((out / "runs" / good["run_id"] / "run.json").read_text())
+        assert (out / "runs" / good["run_id"] / "report.json").is_file()
         assert Path(rec["worker"]["dir"]).is_relative_to(node_cache)
+    csv = (out / "results.csv").read_text().splitlines()
+    assert len(csv) == 5 and csv[0].endswith("roundtrip.train,error")
+    assert "train=1__seed=0 | error | PlanecalError" in (out / "report.md").read_text()
     (tmp_path / "wrong_token").write_text(secrets.token_hex(32))
     no_token = _env(ray_tmp, RAY_AUTH_TOKEN_PATH=str(tmp_path / "wrong_token"))
     p = _planecal("study", study, "--out", tmp_path / "refused", "--address", address,
@@ -230,38 +241,22 @@ validation = 3
 """
 
 
-def test_a_failing_run_gives_an_error_row_and_the_other_finishes(tmp_path, ray_tmp):
-    """Engine test (round trips): 1 training contact per chain cannot identify 114 base
-    parameters; that run's row says why, the other run finishes, the command exits 1."""
-    study = tmp_path / "rt.toml"
-    study.write_text(ROUNDTRIP.format(seeds="[3]", train="[1, 30]"))
-    out = tmp_path / "out"
-    p = _planecal("study", study, "--out", out, env=_env(ray_tmp, PLANECAL_CACHE=str(tmp_path)))
-    assert p.returncode == 1, p.stderr[-3000:]
-    rows = _rows(out)
-    bad, good = rows["train=1__seed=3"], rows["train=30__seed=3"]
-    assert bad["status"] == "error" and "need at least 38 postures" in bad["error"]
-    assert bad["roundtrip.train"] == 1 and bad["nees"] is None
-    assert good["status"] == "ok" and good["error"] == "" and good["dof"] == 114
-    assert good["validation_calibrated_z_mm"] < good["validation_nominal_z_mm"]
-    csv = (out / "results.csv").read_text().splitlines()
-    assert len(csv) == 3 and csv[0].endswith("roundtrip.train,error")
-    assert "train=1__seed=3 | error | PlanecalError" in (out / "report.md").read_text()
-
-
 def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, ray_tmp):
     """Engine test (round trips): interrupt (SIGINT) once the first run is written, resume:
     the finished run is kept as it was, the others run, the rows are complete."""
     study = tmp_path / "rt.toml"
-    # 8 runs one at a time: under a loaded suite the study once ended (exit 0) before the
-    # SIGINT sent at its first row landed, with 2 runs and with 4
-    study.write_text(ROUNDTRIP.format(seeds=str(list(range(8))), train="[30]"))
+    # 4 runs one at a time, so that most are still to run when the SIGINT lands
+    study.write_text(ROUNDTRIP.format(seeds=str(list(range(4))), train="[30]"))
     out = tmp_path / "out"
     env = _env(ray_tmp, PLANECAL_CACHE=str(tmp_path))  # worker folders: the test's own
     cmd = [sys.executable, "-m", "planecal.cli", "study", str(study), "--out", str(out),
            "--max-parallel", "1", "--quiet"]
+    # SIGINT at its default in the study (Python then turns it into KeyboardInterrupt): a suite
+    # launched in the background (`nohup pytest &`) ignores SIGINT, and the study inherited
+    # that, ran to the end and exited 0 (three loaded suites of the dev machine)
     first = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True, start_new_session=True)
+                             stderr=subprocess.PIPE, text=True, start_new_session=True,
+                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 300
     while not (out / "results.json").is_file() or not _rows(out):
         assert first.poll() is None and time.time() < deadline, first.communicate()[1][-3000:]
@@ -272,14 +267,14 @@ def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, 
         os.killpg(first.pid, signal.SIGKILL)
     assert first.returncode == 130, err[-3000:]
     done = _rows(out)
-    assert 1 <= len(done) < 8
+    assert 1 <= len(done) < 4
     before = {k: (out / "runs" / k / "run.json").read_text() for k in done}
     p = _planecal("study", study, "--out", out, env=env)
     assert p.returncode == 2 and "--resume" in p.stderr  # a second plain run does not clobber
     p = _planecal("study", study, "--out", out, "--resume", env=env)
     assert p.returncode == 0, p.stderr[-3000:]
     rows = _rows(out)
-    assert list(rows) == [f"train=30__seed={s}" for s in range(8)]
+    assert list(rows) == [f"train=30__seed={s}" for s in range(4)]
     assert all(r["status"] == "ok" for r in rows.values())
     for k, text in before.items():  # not rerun: the same record, byte for byte
         assert (out / "runs" / k / "run.json").read_text() == text
