@@ -173,3 +173,31 @@ def test_no_campaign_module_imports_mujoco_into_calib():
     code = "import calib, sys; print('mujoco' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert out.stdout.strip() == "False"
+
+
+def test_a_finished_campaign_gathers_into_the_study_it_belongs_to(quick_campaign, report,
+                                                                   tmp_path):
+    """scripts/study_from_campaigns.py: the campaign's row is the one its report gives, under
+    the study's run id; a folder whose seed or scenario matches no run of the study is refused."""
+    import importlib.util
+
+    from planecal.errors import PlanecalError
+    from planecal.study.rows import row_from_report
+
+    path = Path(__file__).parents[1] / "scripts" / "study_from_campaigns.py"
+    spec = importlib.util.spec_from_file_location("study_from_campaigns", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    study = tmp_path / "s.toml"
+    study.write_text(f'scenario = "{QUICK}"\nseeds = [0, 1]\n')
+    rows, missing = mod.gather(study, tmp_path / "out", [quick_campaign])
+    assert rows == [row_from_report("seed=0", report, [])] and missing == ["seed=1"]
+    assert json.loads((tmp_path / "out" / "results.json").read_text()) == rows
+    assert "runs: 1; finished 1" in (tmp_path / "out" / "report.md").read_text()
+    study.write_text(f'scenario = "{QUICK}"\nseeds = [1]\n')
+    with pytest.raises(PlanecalError, match="matches no run"):
+        mod.gather(study, tmp_path / "out2", [quick_campaign])
+    study.write_text(f'scenario = "{QUICK}"\nseeds = [0]\n[grid]\n'
+                     '"experiment.encoder_sigma_deg" = [0.02]\n')
+    with pytest.raises(PlanecalError, match="matches no run"):
+        mod.gather(study, tmp_path / "out3", [quick_campaign])
