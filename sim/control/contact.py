@@ -165,8 +165,9 @@ class ContactEpisode(FreeMotionEpisode):
         move: it is blocked on three points), let it settle, average encoders and F/T over
         the window; snapshot the truth.
 
-        Returns None when the contact did not stay static over the window (mean moment or
-        normal force off their tolerances): the alignment then resumes.
+        Returns (encoders, wrench, truth, ankle wrenches per side), or None when the contact did
+        not stay static over the window (mean moment or normal force off their tolerances): the
+        alignment then resumes.
         """
         o = self.o
         n_settle = int(round(o.record_settle_s / self.dt))
@@ -189,9 +190,7 @@ class ContactEpisode(FreeMotionEpisode):
         truth = GroundTruth(c.touching & ~c.on_edge, c.penetration_m, c.normal_force_n,
                             float(z), float(roll),
                             float(pitch), m.peak_force_n, *m.max_weld, m.min_balance_m)
-        a = np.mean(ankle, axis=0)
-        self._ankle = {"left": a[:6], "right": a[6:]}
-        return np.mean(enc, axis=0), w, truth
+        return np.mean(enc, axis=0), w, truth, self.robot.mean_ankle_wrenches(ankle)
 
     def release(self) -> None:
         """Lift along the normal until contact-free for N_a samples: the force is under the
@@ -219,7 +218,7 @@ class ContactEpisode(FreeMotionEpisode):
         wall = time.perf_counter()
         self._limit_ticks = 0
         self._q_goal = q_goal = motion.q_goal
-        recorded = (None, None, None)
+        recorded = (None, None, None, None)
         p_goal = self.robot.planning.contact_pose(q_goal, self.side)[:3, 3]
         bounds = contextlib.ExitStack()
         try:
@@ -241,7 +240,7 @@ class ContactEpisode(FreeMotionEpisode):
                 recorded = self.record()
                 if recorded is not None:
                     break
-                recorded = (None, None, None)
+                recorded = (None, None, None, None)
             self.phase = PHASES.index("release")
             self.release()
             self.monitor.check_warnings()
@@ -254,7 +253,7 @@ class ContactEpisode(FreeMotionEpisode):
             bounds.close()
         return self._result(reason, detail, *recorded, time.perf_counter() - wall)
 
-    def _result(self, reason, detail, enc, wrench, truth, wall_s) -> ContactResult:
+    def _result(self, reason, detail, enc, wrench, truth, ankle, wall_s) -> ContactResult:
         names = self.scene.joint_names
         q15 = joints = None
         if enc is not None:
@@ -262,5 +261,4 @@ class ContactEpisode(FreeMotionEpisode):
             q15 = np.array([joints[j] for j in get_chain(self.side).joints])
         return ContactResult(reason == "ok", reason, detail, self.side, q15, joints, wrench,
                              truth, float(self.scene.data.time - self.t0), wall_s,
-                             self.series.frozen(),
-                             getattr(self, "_ankle", None) if enc is not None else None)
+                             self.series.frozen(), ankle)

@@ -146,6 +146,5 @@ def hold_posture(robot: SimRobot, goal: Goal, table_collision: bool = False,
     chains = {s: np.array([joints[j] for j in get_chain(s).joints]) for s in CHAIN_NAMES}
     mean_truth = np.mean(truths, axis=0)
     truth = {s: mean_truth[i] for i, s in enumerate(CHAIN_NAMES)}
-    a = np.mean(ankle, axis=0)
     return PoseMeasurement(True, "ok", "posture held", joints, chains, truth, sc.data.time - t0,
-                           {"left": a[:6], "right": a[6:]})
+                           robot.mean_ankle_wrenches(ankle))

@@ -120,6 +120,12 @@ class SimRobot:
         """(12,) `ankle_wrench` of the left then the right ankle."""
         return np.concatenate([self.ankle_wrench(s) for s in ("left", "right")])
 
+    @staticmethod
+    def mean_ankle_wrenches(samples: list[np.ndarray]) -> dict[str, np.ndarray]:
+        """side -> (6,) mean over a window of `ankle_wrenches` samples."""
+        a = np.mean(samples, axis=0)
+        return {"left": a[:6], "right": a[6:]}
+
     def encoder_configuration(self, encoders: np.ndarray) -> np.ndarray:
         """Planning configuration with the encoder angles and the base from the left sole."""
         joints = dict(zip(self.scene.joint_names, encoders))
