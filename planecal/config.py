@@ -132,6 +132,13 @@ class IdentificationConfig:
     compliances of each leg (`planecal.calib.model.elastic`), loaded by the ankle F/T wrench
     recorded with each contact; the F/T noise joins the encoders' in the GLS weights.
 
+    ``compliance_test_alpha``: with the elastic model, the flexibility is kept only where the
+    data see it. The compliances' Wald statistic c' C^-1 c is chi2 with 4 dof on a rigid robot;
+    below its 1 - alpha quantile the identification is the geometric model's on the same
+    contacts, since compliances the data cannot tell from zero only add variance (on `default`
+    seeds 0-2 they left the touch error 0.7-6.6 % above the geometric model's). 0 keeps the
+    elastic model whatever the data say.
+
     ``contact_z_sigma_mm``, ``contact_tilt_sigma_deg``: the scatter of a settled 3-point contact
     about the table plane, beyond the encoders'. The defaults are what the simulated contacts
     give: true height rms 0.011 mm, tilt rms 0.003 deg, and with them the NEES of three `quick`
@@ -143,6 +150,7 @@ class IdentificationConfig:
     remap: Remap = "prior"
     contact_z_sigma_mm: float = field(default=0.012, metadata=within(0.0, 50.0))
     contact_tilt_sigma_deg: float = field(default=0.004, metadata=within(0.0, 10.0))
+    compliance_test_alpha: float = field(default=0.01, metadata=within(0.0, 0.5))
 
     def noise(self, experiment: ExperimentConfig, samples_averaged: int = 1) -> NoiseModel:
         """The noise of one recorded posture: white encoder (and ankle F/T) noise averaged over

@@ -324,23 +324,16 @@ def test_identify_elastic_on_the_real_right_chain_beats_the_geometric_model(real
     assert {a["name"] for a in doc["axes"]} == {"right_hip_flex_y", "right_hip_flex_x"}
 
 
-def test_campaign_identification_from_noisy_contacts_records(left_elastic):
-    """The campaign's path: contact records with their ankle wrenches (encoder noise 0.01 deg,
-    F/T noise 1 N and 0.1 N m), GLS with both noises propagated: the NEES of the 60 base
-    parameters lies inside chi2's 99.9 % interval and each compliance is within 4 std;
-    a record without wrenches is refused in one line."""
-    from scipy import stats
-
-    from planecal.campaign.identification_stage import identify_contacts, with_ankle_wrench
-
-    m, base = left_elastic
+def _noisy_records(m, base, compliance: float, seed: int = 6):
+    """Contact records of the left chain at a sampled geometry and hip compliance ``compliance``
+    [rad/(N m)] with their ankle wrenches (encoder noise 0.01 deg, F/T noise 1 N and
+    0.1 N m); the noise model and the true base parameters."""
     x = calib.GeometricErrors.sample(5).vector(m.space)
     cols = [m.space.index(n) for n in m.chains["left"].compliance_names]
-    x[cols] = [1 / K_NM_PER_RAD, 1 / K_NM_PER_RAD]
+    x[cols] = compliance
     xb_true = base.from_full(x)
-    truth = base.to_full(xb_true)
-    U = calib.contact_postures(m.chains["left"], truth, 60, seed=6)
-    rng = np.random.default_rng(7)
+    U = calib.contact_postures(m.chains["left"], base.to_full(xb_true), 60, seed=seed)
+    rng = np.random.default_rng(seed + 1)
     noise = calib.NoiseModel(encoder_sigma_rad=float(np.deg2rad(0.01)), wrench_sigma_n=1.0,
                              wrench_sigma_nm=0.1)
     U[:, :15] += rng.normal(0, noise.encoder_sigma_rad, size=(60, 15))
@@ -348,6 +341,19 @@ def test_campaign_identification_from_noisy_contacts_records(left_elastic):
     records = [{"side": "left", "row": i, "success": True, "q_encoders": list(u[:15]),
                 "ankle_wrenches": {"left": list(u[15:]), "right": [0.0] * 6}}
                for i, u in enumerate(U)]
+    return records, noise, xb_true, cols
+
+
+def test_campaign_identification_from_noisy_contacts_records(left_elastic):
+    """The campaign's path: contact records with their ankle wrenches, GLS with both noises
+    propagated: the NEES of the 60 base parameters lies inside chi2's 99.9 % interval and each
+    compliance is within 4 std; a record without wrenches is refused in one line."""
+    from scipy import stats
+
+    from planecal.campaign.identification_stage import identify_contacts, with_ankle_wrench
+
+    m, base = left_elastic
+    records, noise, xb_true, cols = _noisy_records(m, base, 1 / K_NM_PER_RAD)
     res, used, rejected, _ = identify_contacts(m, base, [with_ankle_wrench(c) for c in records],
                                                noise)
     lo, hi = stats.chi2.ppf([0.0005, 0.9995], base.n_base)
@@ -357,6 +363,38 @@ def test_campaign_identification_from_noisy_contacts_records(left_elastic):
     assert np.all(res.std[idx] < 0.1 * xb_true[idx])
     with pytest.raises(PlanecalError, match="without ankle wrenches"):
         with_ankle_wrench({**records[0], "ankle_wrenches": None})
+
+
+def test_the_compliance_test_keeps_the_elastic_model_only_for_a_flexible_robot(left_elastic):
+    """The Wald statistic of the two hip compliances: on a rigid robot a chi2(2) draw, below
+    the 1 % threshold (9.21), so the campaign fits the geometric model; at 2200 N m/rad far
+    above it; with alpha 0 the elastic model is always kept. The statistic is the compliances'
+    own Mahalanobis norm, (c / std)^2 summed when the covariance is made diagonal."""
+    from dataclasses import replace
+
+    from planecal.campaign.identification_stage import (
+        compliance_test,
+        identify_contacts,
+        with_ankle_wrench,
+    )
+
+    m, base = left_elastic
+    out = {}
+    for label, c in (("rigid", 0.0), ("flexible", 1 / K_NM_PER_RAD)):
+        records, noise, _, cols = _noisy_records(m, base, c)
+        res = identify_contacts(m, base, [with_ankle_wrench(r) for r in records], noise)[0]
+        out[label] = (res, compliance_test(res, 0.01))
+    rigid, flexible = out["rigid"][1], out["flexible"][1]
+    assert rigid["dof"] == flexible["dof"] == 2
+    assert rigid["threshold"] == pytest.approx(9.2103, abs=1e-4)
+    assert not rigid["kept"] and rigid["statistic"] < rigid["threshold"]
+    assert flexible["kept"] and flexible["statistic"] > 100 * flexible["threshold"]
+    assert compliance_test(out["rigid"][0], 0.0)["kept"]
+    res = out["rigid"][0]
+    idx = [i for i, n in enumerate(res.base.names) if n.endswith(".compliance")]
+    diag = replace(res, covariance=np.diag(np.diag(res.covariance)))
+    assert diag.compliance_wald()[0] == pytest.approx(float(np.sum((res.xb[idx]
+                                                                    / res.std[idx]) ** 2)))
 
 
 def test_at_a_real_compliance_the_base_represents_the_truth_best_where_the_data_are(

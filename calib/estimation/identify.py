@@ -95,6 +95,16 @@ class CalibrationResult:
         e = self.xb - np.asarray(xb_true, dtype=float)
         return float(e @ np.linalg.solve(self.covariance, e))
 
+    def compliance_wald(self) -> tuple[float, int]:
+        """Wald statistic c' C_cc^-1 c of the compliance base parameters and their number:
+        chi2-distributed with that many dof when the robot is rigid, so large only when the
+        data see a flexibility. (0.0, 0) for a geometric model."""
+        idx = [i for i, n in enumerate(self.base.names) if is_compliance(n)]
+        if not idx:
+            return 0.0, 0
+        c = self.xb[idx]
+        return float(c @ np.linalg.solve(self.covariance[np.ix_(idx, idx)], c)), len(idx)
+
     def to_json_dict(self) -> dict:
         return {
             "n_base": self.base.n_base,

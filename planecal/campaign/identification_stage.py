@@ -91,6 +91,16 @@ def identify_contacts(model: PlaneContactModel, base: BaseParameters,
         used = [c for c in used if c is not bad]
 
 
+def compliance_test(result: CalibrationResult, alpha: float) -> dict:
+    """Whether an elastic fit's compliances differ from zero at level ``alpha``: the Wald
+    statistic (`CalibrationResult.compliance_wald`) against its chi2 quantile. ``kept``: the
+    elastic model stays (always with ``alpha`` 0); otherwise the geometric model is fitted."""
+    w, dof = result.compliance_wald()
+    threshold = float(stats.chi2.isf(alpha, dof)) if alpha > 0 else 0.0
+    return {"statistic": w, "dof": dof, "alpha": alpha, "threshold": threshold,
+            "p_value": float(stats.chi2.sf(w, dof)), "kept": bool(alpha == 0 or w > threshold)}
+
+
 def with_ankle_wrench(contact: dict) -> dict:
     """A contact record whose posture is the elastic model's: its 15 chain joints then its own
     ankle's recorded wrench (`planecal.calib.model.elastic`)."""

@@ -111,8 +111,9 @@ def predicted_vs_achieved(c) -> dict:
     ident = c.work.root / "identification.npz"
     if paired and ident.is_file():
         cov = np.load(ident)["covariance"]
+        elastic = r["identification"].result.get("model") == "elastic"  # the model kept
         out["played"] = played_prediction(c.bench, c.seed, cov, paired, c.noise_models()[1],
-                                          touch_floor, c.sc.identification.model == "elastic")
+                                          touch_floor, elastic)
     for name in ("selection", "played"):
         pred = out.get(name) or {}
         out[f"{name}_over_achieved"] = {

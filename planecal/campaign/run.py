@@ -26,7 +26,11 @@ from planecal.calib import (
 from planecal.calib.estimation.roundtrip import truth_in_base
 from planecal.calib.model.elastic import build_elastic_model, stiffness_summary, write_compliance
 from planecal.campaign.experiment import largest_gain, next_ranked, play_planned, summarise
-from planecal.campaign.identification_stage import identify_contacts, with_ankle_wrench
+from planecal.campaign.identification_stage import (
+    compliance_test,
+    identify_contacts,
+    with_ankle_wrench,
+)
 from planecal.campaign.selection_stage import select_chain
 from planecal.campaign.stages import (
     STAGES,
@@ -199,23 +203,19 @@ class Campaign:
         contacts = [self.work.read_json(f"contacts/{c.stem}.json")
                     for c in self.results["experiment"].contacts]
         elastic = self.sc.identification.model == "elastic"
-        model = build_elastic_model(self.bench) if elastic else build_model(self.bench)
+        model, base, res, used, rejected, estimator = fit = self.identify(contacts, elastic)
+        test = None
         if elastic:
-            contacts = [with_ankle_wrench(c) for c in contacts]
-        base = analyse(model, seed=self.seed)
-        if self.sc.identification.remap == "prior":
-            sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
-            base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
-        noise = self.noise_models()[0]
-        res, used, rejected, estimator = identify_contacts(model, base, contacts, noise,
-                                                self.sc.identification.weighting)
+            test = compliance_test(res, self.sc.identification.compliance_test_alpha)
+            if not test["kept"]:  # the data cannot tell the flexibility from zero
+                model, base, res, used, rejected, estimator = self.identify(contacts, False)
         contact = {s: self.bench.contact_in_tool(s) for s in CHAIN_NAMES}
         write_urdf(self.work.path("calibrated.urdf"), res.errors, contact,
                    robot_name="talos_calibrated")
         truth = self.truth()
         true_c = self.true_compliance(model)
         near = None  # an elastic base represents the truth best where the data are
-        if elastic:
+        if res.compliance:
             near = {s: np.array([c["q_encoders"] for c in used if c["side"] == s])
                     for s in model.space.chains}
         xb_true = truth_in_base(model, base, truth, seed=self.seed + 12345, extra=true_c,
@@ -224,15 +224,20 @@ class Campaign:
         self.work.write_npz("identification.npz", {
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
-        result = {**res.to_json_dict(), "estimator": estimator, "model": "geometric"}
+        result = {**res.to_json_dict(), "estimator": estimator,
+                  "model": "elastic" if res.compliance else "geometric"}
+        self.work.path("compliance.json").unlink(missing_ok=True)
         if elastic:
-            std = dict(zip(res.base.names, res.std))
-            write_compliance(self.work.path("compliance.json"), model, res.compliance, std)
-            result["model"] = "elastic"
+            flex = fit[2]  # the elastic fit, kept or not: how far its compliances are from 0
+            std = dict(zip(flex.base.names, flex.std))
+            true_flex = self.true_compliance(fit[0])
+            if res.compliance:
+                write_compliance(self.work.path("compliance.json"), model, res.compliance, std)
+            result["compliance_test"] = test
             result["compliance"] = {
                 n.rsplit(".", 1)[0]: stiffness_summary(
-                    v, std[n], 1.0 / true_c[n] if true_c[n] > 0 else None)
-                for n, v in res.compliance.items()}
+                    v, std[n], 1.0 / true_flex[n] if true_flex[n] > 0 else None)
+                for n, v in flex.compliance.items()}
         return IdentificationResult(
             result=result,
             used=[(c["side"], c["row"]) for c in used],
@@ -243,6 +248,20 @@ class Campaign:
             recovery={"nees": res.nees(xb_true), "dof": res.base.n_base,
                       "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
                       "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
+
+    def identify(self, contacts: list[dict], elastic: bool) -> tuple:
+        """The chain model (geometric or elastic), its base parameters, and
+        `identify_contacts`'s result, used and rejected contacts and estimator."""
+        model = build_elastic_model(self.bench) if elastic else build_model(self.bench)
+        if elastic:
+            contacts = [with_ankle_wrench(c) for c in contacts]
+        base = analyse(model, seed=self.seed)
+        if self.sc.identification.remap == "prior":
+            sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
+            base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
+        noise = self.noise_models()[0]
+        return (model, base, *identify_contacts(model, base, contacts, noise,
+                                                self.sc.identification.weighting))
 
     def true_compliance(self, model) -> dict[str, float]:
         """Each compliance parameter of ``model`` -> the scene's [rad/(N m)]: 1 / k on the
@@ -298,12 +317,12 @@ class Campaign:
         return noise, NoiseModel(noise.encoder_sigma_rad, noise.encoder_resolution_rad)
 
     def belief_compliance(self) -> dict[str, dict[str, float]] | None:
-        """With ``model = "elastic"``: the compliances [rad/(N m)] that the calibrated and the
+        """With the elastic model kept: the compliances [rad/(N m)] that the calibrated and the
         true models believe in (the validation plans each posture with their deflection; the
         floor is then the true model with its flexibility). None for the geometric model."""
-        if self.sc.identification.model != "elastic":
-            return None
         ident = self.results["identification"].result
+        if ident.get("model") != "elastic":  # asked for, or kept by the compliance test
+            return None
         model = build_elastic_model(self.bench)
         return {"calibrated": dict(ident["compliance_rad_per_nm"]),
                 "truth": self.true_compliance(model)}

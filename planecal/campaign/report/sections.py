@@ -157,6 +157,14 @@ def identification_section(folder: Path, r: dict) -> list[str]:
                      [[name, c.get("estimate_nm_per_rad"), c.get("std_nm_per_rad"),
                        c.get("truth_nm_per_rad", "rigid") or "rigid",
                        c.get("compliance_over_std")] for name, c in comp.items()])
+    test = i.get("compliance_test")
+    if test:
+        kept = ("so the elastic model is kept" if test["kept"] else
+                "so the data cannot tell the flexibility from zero and the estimate above is "
+                "the geometric model's on the same contacts")
+        out += [f"Compliance test: Wald statistic {num(test['statistic'])} against the chi2 "
+                f"({test['dof']} dof) threshold {num(test['threshold'])} at alpha "
+                f"{num(test['alpha'])} (p = {num(test['p_value'])}), {kept}.", ""]
     rej = i.get("rejected") or []
     if rej:
         out += [f"{plural(len(rej), 'contact')} rejected as outliers (squared Mahalanobis "
