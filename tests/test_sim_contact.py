@@ -94,3 +94,38 @@ def test_hold_posture_measures_where_the_true_robot_puts_a_planned_contact(robot
     assert np.abs(y - pose.z_roll_pitch["left"]).max() < 2e-4
     assert abs(pose.z_roll_pitch["left"][0]) > 1e-3
     assert robot.scene.model.geom_contype[robot.scene.table_geom] == 1
+
+
+def test_the_posture_pull_of_the_contact_phases_ramps_in_from_rest(robot):
+    """The contact phases pull the body towards the goal posture (in the hand task's null
+    space) at a rate that grows from 0 over POSTURE_RAMP_S. At full rate from the first tick
+    the body leapt and the feet's centre of pressure swung out of the feet (most balance
+    failures of the campaigns). With the hand still and the goal 0.1 rad away in the torso and
+    the idle arm: a step 10 ms into the contact phases moves the body by under 1 % of a step
+    after the ramp, a step halfway by 50 % (smoothstep, and the IK is linear in so small a
+    pull)."""
+    import pinocchio as pin
+
+    from planecal.sim.control.contact import POSTURE_RAMP_S, ContactEpisode
+
+    robot.stand()
+    ep = ContactEpisode(robot, "left")
+    model = robot.planning.model
+    q0 = robot.q_ref.copy()
+    ep._q_goal = q0.copy()
+    for joint in ("torso_1_joint", "arm_right_1_joint", "arm_right_4_joint"):
+        ep._q_goal[robot.planning.idx_q(joint)] += 0.1
+    now = robot.scene.data.time
+
+    def step(elapsed_s: float) -> np.ndarray:
+        ep._pull_t0 = now - elapsed_s
+        robot.q_ref = q0.copy()
+        return pin.difference(model, q0, ep.contact_step(np.zeros(6)))
+
+    still = step(0.0)  # what the step does without the pull (the soles' closure)
+    full = np.linalg.norm(step(2 * POSTURE_RAMP_S) - still)
+    assert full > 1e-4
+    assert np.linalg.norm(step(0.01) - still) < 0.01 * full  # 10 ms in: still at rest
+    assert np.linalg.norm(step(0.5 * POSTURE_RAMP_S) - still) == pytest.approx(0.5 * full,
+                                                                               rel=0.1)
+    robot.q_ref = q0

@@ -29,6 +29,12 @@ from planecal.sim.world.ground_truth import contact_z_roll_pitch, table_contacts
 
 POSTURE_RATE = 3.0
 """Rate [1/s] at which the posture pull of the contact phases closes the gap to the goal."""
+POSTURE_RAMP_S = 1.0
+"""Time [s] over which that rate grows from 0 (smoothstep) once the contact phases begin. At
+full rate from the first tick the body leapt from the transfer posture towards the goal's, and
+the feet's centre of pressure swung by 4 cm within 0.3 s while the CoM hardly moved: replayed
+on the true robots of five campaigns, 25 of 33 balance failures happened so, in the descent;
+with a 1 s ramp 23 of the 33 played (0.5 s: 17), and the replayed successes all still did."""
 BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
 MAX_BOOST = 20.0
@@ -60,8 +66,10 @@ class ContactEpisode(FreeMotionEpisode):
         pull the body drifts through the redundancy, and the recorded posture is not the one
         the selection chose)."""
         rb = self.robot
+        s = min(1.0, (self.scene.data.time - self._pull_t0) / POSTURE_RAMP_S)
+        rate = POSTURE_RATE * s * s * (3.0 - 2.0 * s)
         q_pull = pin.interpolate(rb.planning.model, rb.q_ref, self._q_goal,
-                                 min(1.0, POSTURE_RATE * self.dt))
+                                 min(1.0, rate * self.dt))
         return self.twist_step(twist_local, q_posture=q_pull, posture_weight=CONTACT_POSTURE_WEIGHT)
 
     def descend(self, p_goal: np.ndarray, fast: bool = True) -> None:
@@ -230,6 +238,7 @@ class ContactEpisode(FreeMotionEpisode):
             # full speed (a 3 mm per tick base jump threw the centre of pressure out of the feet)
             bounds.enter_context(self.ik.admitting(self.robot.q_ref))
             self.settle_and_tare()
+            self._pull_t0 = self.scene.data.time  # the posture pull ramps in from here
             self.phase = PHASES.index("descend")
             self.descend(p_goal)
             self._align_t = 0.0
