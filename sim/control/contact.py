@@ -35,6 +35,12 @@ full rate from the first tick the body leapt from the transfer posture towards t
 the feet's centre of pressure swung by 4 cm within 0.3 s while the CoM hardly moved: replayed
 on the true robots of five campaigns, 25 of 33 balance failures happened so, in the descent;
 with a 1 s ramp 23 of the 33 played (0.5 s: 17), and the replayed successes all still did."""
+PULL_CLOSED = 3.0
+"""The hand waits above the goal until the ramped pull has closed all but exp(-PULL_CLOSED) of
+the body's gap to the goal posture, then descends: the body moves while the hand is free, not
+while it is blocked on the table (pulled during the contact, the body's motion, null for the
+nominal model but not for the true one, doubled the recorded contacts' tilt and made one
+2-point contact pass for 3-point in `default` seeds 0-4)."""
 BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
 MAX_BOOST = 20.0
@@ -71,6 +77,15 @@ class ContactEpisode(FreeMotionEpisode):
         q_pull = pin.interpolate(rb.planning.model, rb.q_ref, self._q_goal,
                                  min(1.0, rate * self.dt))
         return self.twist_step(twist_local, q_posture=q_pull, posture_weight=CONTACT_POSTURE_WEIGHT)
+
+    def pull_closed(self) -> bool:
+        """Whether the posture pull has closed all but exp(-`PULL_CLOSED`) of the gap it had
+        when it began: its rate integrated since, POSTURE_RATE * (t - ramp / 2) once the
+        smoothstep ramp is over."""
+        t = self.scene.data.time - self._pull_t0
+        if t < POSTURE_RAMP_S:
+            return False
+        return POSTURE_RATE * (t - 0.5 * POSTURE_RAMP_S) >= PULL_CLOSED
 
     def descend(self, p_goal: np.ndarray, fast: bool = True) -> None:
         """Guarded descent along the contact normal: fast down to the approach height, then
@@ -239,6 +254,8 @@ class ContactEpisode(FreeMotionEpisode):
             bounds.enter_context(self.ik.admitting(self.robot.q_ref))
             self.settle_and_tare()
             self._pull_t0 = self.scene.data.time  # the posture pull ramps in from here
+            while not self.pull_closed():  # the body reaches the goal posture, the hand still
+                self.tick(self.contact_step(np.zeros(6)))
             self.phase = PHASES.index("descend")
             self.descend(p_goal)
             self._align_t = 0.0
