@@ -64,7 +64,9 @@ def _short_tmp() -> Path:
 
 def _env(tmp: Path, **extra) -> dict:
     env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}  # never an outer cluster
-    env.update(RAY_TMPDIR=str(tmp), OPENBLAS_NUM_THREADS="1", **extra)
+    # Ray starts its workers at nice 15: beside other work (a loaded dev machine) the local
+    # study's campaigns got 4.5 % of a core and its setup took 20 min; at 0 they share equally
+    env.update(RAY_TMPDIR=str(tmp), OPENBLAS_NUM_THREADS="1", RAY_worker_niceness="0", **extra)
     return env
 
 
