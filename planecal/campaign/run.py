@@ -203,8 +203,8 @@ class Campaign:
         contacts = [self.work.read_json(f"contacts/{c.stem}.json")
                     for c in self.results["experiment"].contacts]
         elastic = self.sc.identification.model == "elastic"
-        model, base, res, used, rejected, estimator = fit = self.identify(contacts, elastic)
-        test = None
+        model, base, res, used, rejected, estimator = self.identify(contacts, elastic)
+        flex_model, flex, test = model, res, None  # the elastic fit, kept or not
         if elastic:
             test = compliance_test(res, self.sc.identification.compliance_test_alpha)
             if not test["kept"]:  # the data cannot tell the flexibility from zero
@@ -228,9 +228,8 @@ class Campaign:
                   "model": "elastic" if res.compliance else "geometric"}
         self.work.path("compliance.json").unlink(missing_ok=True)
         if elastic:
-            flex = fit[2]  # the elastic fit, kept or not: how far its compliances are from 0
-            std = dict(zip(flex.base.names, flex.std))
-            true_flex = self.true_compliance(fit[0])
+            std = dict(zip(flex.base.names, flex.std))  # how far its compliances are from 0
+            true_flex = self.true_compliance(flex_model)
             if res.compliance:
                 write_compliance(self.work.path("compliance.json"), model, res.compliance, std)
             result["compliance_test"] = test
