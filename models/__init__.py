@@ -7,12 +7,14 @@ The bottom layer: may import only the basics (`planecal.errors`, `planecal.atomi
 from planecal.models.bench import Bench, Gripper, Table, standing_foot_placements
 from planecal.models.chains import CHAIN_NAMES, Chain, get_chain
 from planecal.models.talos import (
+    IDLE_ELBOW_RAD,
     PACKAGE_ROOT,
     SRDF_PATH,
     URDF_PATH,
     disabled_collision_pairs,
     half_sitting,
     half_sitting_base_pose,
+    idle_arm_posture,
     joint_limits,
     load_pinocchio_model,
     urdf_text,
@@ -25,6 +27,7 @@ __all__ = [
     "standing_foot_placements",
     "CHAIN_NAMES",
     "Chain",
+    "IDLE_ELBOW_RAD",
     "PACKAGE_ROOT",
     "SRDF_PATH",
     "URDF_PATH",
@@ -32,6 +35,7 @@ __all__ = [
     "get_chain",
     "half_sitting",
     "half_sitting_base_pose",
+    "idle_arm_posture",
     "joint_limits",
     "load_pinocchio_model",
     "urdf_text",

@@ -99,6 +99,18 @@ def half_sitting() -> dict[str, float]:
     raise PlanecalError(f"{SRDF_PATH} has no group_state 'half_sitting'")
 
 
+IDLE_ELBOW_RAD = -1.8
+"""Elbow angle [rad] of an idle arm: its hand rises to about 1.2 m, clear of the table."""
+
+
+def idle_arm_posture(side: str) -> dict[str, float]:
+    """Joint angles [rad] of the ``side`` arm when it does not touch: half-sitting with the elbow
+    at `IDLE_ELBOW_RAD` (the stance's arms, and the other arm of every candidate posture)."""
+    arm = {n: v for n, v in half_sitting().items() if n.startswith(f"arm_{side}_")}
+    arm[f"arm_{side}_4_joint"] = IDLE_ELBOW_RAD
+    return arm
+
+
 def half_sitting_base_pose() -> np.ndarray:
     """The SRDF root pose of half_sitting: xyz [m] + quaternion xyzw (SRDF order)."""
     for gs in _srdf_root().iter("group_state"):

@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from planecal.models import Bench, get_chain
+from planecal.models import IDLE_ELBOW_RAD, Bench, get_chain, idle_arm_posture
 from planecal.models.chains import TORSO_JOINTS
 from planecal.models.statics import arm_torque_ratio
 from planecal.sim.candidates.collision import free_flyer_model
@@ -24,7 +24,7 @@ def ik_left():
 def solutions(ik_left):
     rng = np.random.default_rng(3)
     out = []
-    for k in range(12):
+    for k in range(16):
         target = TARGETS[k % len(TARGETS)]
         out.append((target, ik_left.solve(target, ik_left.random_draw(rng))))
     return out
@@ -60,6 +60,21 @@ def test_converged_solutions_meet_feet_contact_balance_and_limits(ik_left, solut
         assert np.all(q >= ik_left.lower - 1e-7) and np.all(q <= ik_left.upper + 1e-7)
         assert np.all(sol.q[[n.startswith(("gripper", "head")) for n in ik_left.kin.joint_names]]
                       == 0.0)
+        names = ik_left.kin.joint_names
+        for joint, value in idle_arm_posture("right").items():
+            assert sol.q[names.index(joint)] == value  # the idle arm held, bit for bit
+
+
+def test_the_idle_arm_is_held_at_its_stance_unless_told_otherwise(ik_left):
+    """Held: the other arm's 7 joints are not decision variables, and its draw has 7 fewer
+    coordinates. Not held: they are drawn and solved like the touching arm's."""
+    free = PostureIK("left", BENCH, IKSettings(hold_idle_arm=False))
+    idle = [f"arm_right_{i}_joint" for i in range(1, 8)]
+    assert not set(idle) & set(ik_left.free_joint_names)
+    assert set(idle) <= set(free.free_joint_names)
+    assert len(free.free) - len(ik_left.free) == 7
+    assert len(ik_left.random_draw(np.random.default_rng(0))) == len(ik_left.free)
+    assert idle_arm_posture("right")["arm_right_4_joint"] == IDLE_ELBOW_RAD
 
 
 def test_the_touching_arm_holds_its_weight_within_the_torque_bound_even_at_a_far_target(ik_left):
@@ -163,7 +178,8 @@ def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_to
         ik_left):
     """Matched with coal: with arm_<s>_1_joint ``shoulder_keep_rad`` or more off its limits the
     upper arm clears the chest by the 5 mm clearance whatever arm_<s>_2_joint, and at the
-    margin-shrunk limit it does not; the term is 0 in between and grows towards each limit."""
+    margin-shrunk limit it does not; the term is 0 in between and grows towards each limit
+    (for the touching arm: the idle one is held, see `IKSettings.hold_idle_arm`)."""
     import casadi as ca
     import pinocchio as pin
 
@@ -199,6 +215,8 @@ def test_shoulder_term_is_zero_where_the_upper_arm_clears_the_chest_and_grows_to
         for q1, inward in ((lo, 1.0), (hi, -1.0)):
             assert clearance_m(q1 + inward * s.shoulder_keep_rad) >= 0.005
             assert clearance_m(q1 + inward * s.joint_margin_rad) < 0.005
+            if joint not in ik_left.free_joint_names:  # the idle arm, held: no term
+                continue
             j = ik_left.free_joint_names.index(joint)
             values = []
             for off in (s.shoulder_keep_rad, 0.1, 0.08, s.joint_margin_rad):

@@ -39,6 +39,8 @@ class CandidatesConfig:
         com_margin_m: distance [m] of the CoM projection inside the support polygon (45 mm:
             the true robot's CoM sits 10-15 mm off the plan and the servoed body sways by
             ~8 mm; at the old 30 mm 36 % of 586 played contacts broke balance, above 40 mm 2 %).
+        hold_idle_arm: the other arm stays at its stance posture in every candidate
+            (`IKSettings.hold_idle_arm`; off: drawn and solved like the touching one).
         motion_check: certify the motion the experiment plays to each candidate
             (`planecal.sim.control.motion`): clearances, centre of pressure, limits and torques
             along the timed path; a failure is a ``motion_*`` rejection.
@@ -69,6 +71,7 @@ class CandidatesConfig:
         default=(-180.0, 180.0), metadata={**within(-180.0, 180.0), "ordered": True})
     joint_margin_rad: float = field(default=0.05, metadata=within(0.0, 0.5))
     com_margin_m: float = field(default=0.045, metadata=within(0.0, 0.2))
+    hold_idle_arm: bool = True
     motion_check: bool = True
     motion_cop_margin_m: float = field(default=0.035, metadata=within(0.0, 0.2))
     motion_hand_clearance_m: float = field(default=0.07, metadata=within(0.0, 0.5))
@@ -87,7 +90,8 @@ class CandidatesConfig:
                           yaw_range_rad=tuple(np.deg2rad(self.yaw_range_deg)),
                           max_iterations=self.max_iterations,
                           time_budget_s=self.solve_time_budget_s,
-                          max_torque_ratio=self.max_torque_ratio - IK_TORQUE_HEADROOM),
+                          max_torque_ratio=self.max_torque_ratio - IK_TORQUE_HEADROOM,
+                          hold_idle_arm=self.hold_idle_arm),
             min_clearance_m=self.min_clearance_m, max_torque_ratio=self.max_torque_ratio,
             motion=self.motion_limits())
 

@@ -34,6 +34,13 @@ class IKSettings:
             one phase).
         reversed_normal_cos: a solve unfinished after the first phase whose contact z axis has
             a cosine to the plane normal below this is stopped (``Contact_Normal_Reversed``).
+        hold_idle_arm: the other arm stays at the stance's `planecal.models.idle_arm_posture`
+            (off: its joints are drawn and solved like the others). A drawn idle arm swings
+            from the stance to its random goal in the free motion: its shoulder
+            (``arm_<s>_2_joint``) stalled at its effort limit 27-43 deg behind the reference in
+            16 of 64 replayed contacts (11 balance failures), and its wrist met the table or a
+            thigh; at the stance it moves with the torso only and needs at most 64 % of any
+            joint's effort (1 in 10 of a paper pool's postures, against 115-118 % drawn).
     """
 
     joint_margin_rad: float = 0.05
@@ -49,6 +56,7 @@ class IKSettings:
     max_torque_ratio: float = 0.83
     check_iteration: int = 10
     reversed_normal_cos: float = -0.5
+    hold_idle_arm: bool = True
 
     @property
     def yaw_is_free(self) -> bool:

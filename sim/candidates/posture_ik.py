@@ -39,7 +39,7 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.errors import PlanecalError
-from planecal.models import Bench, get_chain, load_pinocchio_model
+from planecal.models import Bench, get_chain, idle_arm_posture, load_pinocchio_model
 from planecal.models.chains import TORSO_JOINTS
 from planecal.models.lie import ca_so3_exp
 from planecal.models.statics import arm_joint_names
@@ -51,8 +51,10 @@ from planecal.sim.candidates.support import support_polygon
 from planecal.sim.candidates.wholebody import WholeBodyKinematics, full_configuration
 
 FIXED_JOINT_PREFIXES = ("gripper_", "head_")
-"""Joints held at 0: the grippers (the bench gripper is rigid) and the head (plays no part)."""
+"""Joints held at 0: the grippers (the bench gripper is rigid) and the head (plays no part).
+The other arm is held too, at its idle posture (`IKSettings.hold_idle_arm`)."""
 FEET = {"left": "left_sole_link", "right": "right_sole_link"}
+OTHER_SIDE = {"left": "right", "right": "left"}
 REVERSED_STATUS = "Contact_Normal_Reversed"
 """Status of a solve stopped after its first phase with the hand upside down."""
 
@@ -101,9 +103,11 @@ class PostureIK:
         self.polygon = support_polygon(self.bench)
         self.support = self.polygon.simplified()  # the constraint: fewer edges, a bit inside
         names = self.kin.joint_names
+        held = idle_arm_posture(OTHER_SIDE[self.chain.side]) if self.settings.hold_idle_arm \
+            else {}
         self.free = np.array([i for i, n in enumerate(names)
-                              if not n.startswith(FIXED_JOINT_PREFIXES)])
-        self.fixed_q = np.zeros(self.kin.nq)
+                              if not n.startswith(FIXED_JOINT_PREFIXES) and n not in held])
+        self.fixed_q = np.array([held.get(n, 0.0) for n in names])
         m, margin = self.kin.model, self.settings.joint_margin_rad
         self.lower = m.lowerPositionLimit[self.free] + margin
         self.upper = m.upperPositionLimit[self.free] - margin

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from planecal.models import get_chain
+from planecal.models import get_chain, idle_arm_posture
 from planecal.sim.ik.planning_model import PlanningModel
 from planecal.sim.ik.types import IKOptions
 from planecal.sim.ik.whole_body_ik import WholeBodyIK
@@ -21,14 +21,12 @@ from planecal.sim.world.truth import pose_to_matrix
 
 CLOSURE_RATE = 0.05
 """Low-pass fraction per control tick of the right-sole target taken from the encoders."""
-IDLE_ELBOW_RAD = -1.8
-"""Elbow angle [rad] of an idle arm: its hand rises to about 1.2 m, clear of the table."""
 
 
 def standing_configuration(planning: PlanningModel, ik: WholeBodyIK) -> np.ndarray:
-    """Half-sitting with both elbows flexed (`IDLE_ELBOW_RAD`: an idle hand stays above the
+    """Half-sitting with both arms idle (`idle_arm_posture`: an idle hand stays above the
     table top whatever the torso does), both soles where ``ik`` holds them."""
-    joints = {f"arm_{s}_4_joint": IDLE_ELBOW_RAD for s in ("left", "right")}
+    joints = {**idle_arm_posture("left"), **idle_arm_posture("right")}
     q = planning.configuration(joints)
     q[:7] = planning.base_from_foot(joints, "left")
     return ik.project(q)
