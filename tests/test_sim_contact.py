@@ -129,3 +129,29 @@ def test_the_posture_pull_of_the_contact_phases_ramps_in_from_rest(robot):
     assert np.linalg.norm(step(0.5 * POSTURE_RAMP_S) - still) == pytest.approx(0.5 * full,
                                                                                rel=0.1)
     robot.q_ref = q0
+
+
+def test_the_pivoting_slows_down_each_time_the_hand_rocks_past_the_three_point_pose(robot):
+    """On one or two fingertips the hand pivots towards the others at max_angular_speed_rad_s.
+    A pivot that turns against the last one means the hand rocked past the 3-point pose: the
+    speed halves (PIVOT_SLOWDOWN), down to MIN_PIVOT_FRACTION of the maximum; pivots that keep
+    their direction leave it. At a constant speed, far lateral postures rocked between
+    fingertips until the alignment timed out (12 of 191 contacts of four quick campaigns)."""
+    from planecal.sim.control.contact import MIN_PIVOT_FRACTION, PIVOT_SLOWDOWN, ContactEpisode
+
+    ep = ContactEpisode(robot, "left")
+    top = ep.o.max_angular_speed_rad_s
+    ep._pivot_speed, ep._last_pivot = top, None
+    x, y = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    for d in (x, x, 0.6 * x + 0.8 * y, y):  # turning, never against the last: full speed
+        ep._update_pivot(d)
+    assert ep._pivot_speed == top
+    speeds = []
+    for _ in range(6):  # rocking back and forth
+        for d in (-y, y):
+            ep._update_pivot(d)
+            speeds.append(ep._pivot_speed)
+    assert speeds[0] == pytest.approx(PIVOT_SLOWDOWN * top)
+    assert speeds[1] == pytest.approx(PIVOT_SLOWDOWN**2 * top)
+    assert min(speeds) == pytest.approx(MIN_PIVOT_FRACTION * top)
+    assert all(b <= a for a, b in zip(speeds, speeds[1:]))

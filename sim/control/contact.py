@@ -45,6 +45,14 @@ BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
 MAX_BOOST = 20.0
 """Largest boost of the fine gain."""
+PIVOT_SLOWDOWN = 0.5
+"""Factor on the pivoting speed each time the loaded side of the hand flips (the hand rocked
+past the 3-point pose). At a constant 0.08 rad/s some far, lateral postures rocked from one
+fingertip to the other two every 0.1-0.2 s for the whole 6 s timeout (12 of 191 contacts of
+`quick` seeds 0-3 with the idle arm held); at 0.02 rad/s those settled, but a first touch 1-2
+deg off would take seconds to turn."""
+MIN_PIVOT_FRACTION = 0.125
+"""Slowest pivoting speed, as a fraction of ``max_angular_speed_rad_s``."""
 CONTACT_POSTURE_WEIGHT = 0.1
 """Posture pull [1/rad] of the contact phases (above the leg damping: the legs follow too)."""
 
@@ -143,7 +151,8 @@ class ContactEpisode(FreeMotionEpisode):
                 w[:2] = np.clip(self._boost * o.moment_gain_rad_per_nms * m_xy,
                                 -o.max_angular_speed_rad_s, o.max_angular_speed_rad_s)
             else:  # pivot about the loaded fingertip(s)
-                w[:2] = o.max_angular_speed_rad_s * m_xy / m
+                self._update_pivot(m_xy / m)
+                w[:2] = self._pivot_speed * m_xy / m
                 p = np.append(_clip_to_disc(cop, self._rho), 0.0)
                 v += cross3(p, w)
         return np.concatenate((v, w))
@@ -161,6 +170,15 @@ class ContactEpisode(FreeMotionEpisode):
                 self._boost = min(self._boost * BOOST_PER_TICK, MAX_BOOST)
         self._last_moment = m_xy.copy()
 
+    def _update_pivot(self, d: np.ndarray) -> None:
+        """Slow the pivoting down (`PIVOT_SLOWDOWN`) when its direction ``d`` turns against the
+        last one: the hand overshot the 3-point pose and rocks onto the other fingertips."""
+        last = self._last_pivot
+        if last is not None and d @ last < 0:
+            self._pivot_speed = max(PIVOT_SLOWDOWN * self._pivot_speed,
+                                    MIN_PIVOT_FRACTION * self.o.max_angular_speed_rad_s)
+        self._last_pivot = d
+
     def align(self, p_goal: np.ndarray) -> None:
         """3-point admittance until the moments stay under the tolerance for N_a samples; a
         lost contact (no force for N_f samples) goes back to the guarded descent. The timeout
@@ -168,6 +186,7 @@ class ContactEpisode(FreeMotionEpisode):
         o = self.o
         count, lost = 0, 0
         self._boost, self._last_moment = 1.0, None
+        self._pivot_speed, self._last_pivot = o.max_angular_speed_rad_s, None
         while count < o.n_aligned_samples:
             self.tick(self.contact_step(self.alignment_twist()))
             self._align_t += self.dt
