@@ -33,6 +33,20 @@ def test_one_contact_reaches_three_points_on_the_true_table(played):
     assert np.all(t.penetration_m < 1e-4)
 
 
+def test_the_hand_meets_the_table_at_the_contact_speed(played):
+    """The descent slows to CONTACT_SPEED_M_S over the last CONTACT_ZONE_M above the planned
+    contact: the true contact frame's normal speed over the 20 ms before the first fingertip
+    touches is about that (at the 0.05 m/s go-to-contact speed some postures hit at 100-170 N)."""
+    from planecal.sim.control.contact import CONTACT_SPEED_M_S
+
+    s = played.series
+    first = int(np.argmax(s.n_touching > 0))
+    before = (s.t_s > s.t_s[first] - 0.02) & (np.arange(len(s.t_s)) < first)
+    speed = -np.polyfit(s.t_s[before], s.normal_distance_m[before], 1)[0]
+    assert speed == pytest.approx(CONTACT_SPEED_M_S, rel=0.25)
+    assert sim.ContactOptions().descent_speed_m_s > 2 * CONTACT_SPEED_M_S
+
+
 def test_recorded_encoders_put_the_true_model_on_the_truth(played, truth):
     """The calibration model with the injected errors, evaluated at the recorded (averaged)
     encoders, gives the ground-truth z, roll, pitch: the recording is what the calibration
