@@ -13,25 +13,41 @@ import numpy as np
 from planecal.models import get_chain
 from planecal.models.lie import tilt_error
 
-PLAN_TOLERANCE = (1e-7, 1e-7)
-"""|z| [m] and |roll|, |pitch| [rad] of the model's contact frame at which a plan is done."""
+PLAN_TOLERANCE = (2e-6, 1e-5)
+"""|z| [m] and |roll|, |pitch| [rad] of the model's contact frame at which a plan is done: 2 um
+and 10 urad, about 1 % of the validation floors (0.1-0.2 mm, 0.01 deg). At 0.1 um the offsets
+of some postures crept or cycled at 0.2-9 um, and 5 of the 15 failed validation postures of 15
+campaigns were such plans, counted as unreachable."""
+PLAN_FIXED_STEPS = 8
+"""Offset steps whose solves all start from the pool posture (then: from the last solve)."""
 
 
 def plan_with_chain(robot, chain_model, side: str, q_nom: np.ndarray, theta: np.ndarray,
-                    iterations: int = 8) -> tuple[np.ndarray | None, str]:
+                    iterations: int = 16) -> tuple[np.ndarray | None, str]:
     """Whole-body posture near ``q_nom`` whose contact frame is on the table for the chain
     model ``theta``: the nominal IK's target is offset in height and tilt until the model
-    reads zero (the models differ by millimetres, so the offsets converge in a few steps)."""
+    reads zero (the models differ by millimetres, so the offsets converge in a few steps).
+
+    The first solve re-plans the nominal target on the controller's stance (which closes the
+    legs elsewhere than the pool posture) before any offset: the pool posture's own reading
+    made the first offset overshoot about twofold. The next `PLAN_FIXED_STEPS` solves start
+    from ``q_nom``, so that the reading is a function of the offset alone (from the previous
+    solve, the redundant posture drifted with each step and the offsets crept by ~10 % a
+    step); the IK's posture can jump between two branches there (a 2-cycle of a few um), so
+    the last steps continue from the last solve, on one branch.
+    """
     T_goal = robot.planning.contact_pose(q_nom, side)
     offset = np.zeros(3)
-    q = q_nom
-    for _ in range(iterations):
+    q, y = q_nom, np.zeros(3)
+    for step in range(iterations):
         y = chain_model.measure(robot.planning.chain_vector(q, side), theta)[0]
         if abs(y[0]) < PLAN_TOLERANCE[0] and np.abs(y[1:]).max() < PLAN_TOLERANCE[1]:
             return q, "ok"
-        offset -= y
+        if step > 0:
+            offset -= y
+        start = q_nom if step <= PLAN_FIXED_STEPS else q
         with robot.ik.admitting(q_nom):  # the nominal plan comes from the pool
-            sol = robot.ik.solve(side, T_goal @ tilt_error(*offset), q)
+            sol = robot.ik.solve(side, T_goal @ tilt_error(*offset), start)
         if not sol.converged:
             return None, f"nominal IK failed at a target offset {1e3 * offset[0]:.2f} mm"
         q = sol.q
