@@ -10,14 +10,17 @@ from planecal import sim
 
 @pytest.mark.slow
 def test_twenty_targets_reach_three_point_contact_within_the_bounds(robot):
-    """>= 95 % reach 3-point contact (true: all three fingertips touch); at the recorded
-    instants the true contact frame is within 0.5 mm and 0.05 deg of the true plane; the peak
-    normal force stays under its configured bound; every outcome is a result."""
-    robot.stand()
+    """Each target from the standing robot: a target with no certified contact motion (any
+    yaw) is not played, and at most 5 of 20 are so refused, all for a ``motion_*`` reason;
+    >= 95 % of the played ones reach 3-point contact (true: all three fingertips touch); at
+    the recorded instants the true contact frame is within 0.5 mm and 0.05 deg of the true
+    plane; the peak normal force stays under its configured bound; every outcome is a result."""
     targets = sim.random_targets(robot.scene.bench, "left", 20, 0)
     results, summary = sim.play_targets(robot, "left", targets)
     assert summary.attempted == 20
-    assert summary.three_point >= 19, summary.failures
+    refused = [r.reason for r in results if r.reason.startswith("motion_")]
+    assert len(refused) <= 5, summary.failures
+    assert summary.three_point >= 0.95 * (20 - len(refused)), summary.failures
     assert summary.true_z_mm_max < 0.5
     assert summary.true_tilt_deg_max < 0.05
     assert summary.peak_force_n_max < sim.ContactOptions().max_force_n

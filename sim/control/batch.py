@@ -101,16 +101,17 @@ def play_targets(robot: SimRobot, side: str, targets: list[TableTarget],
                  options: ContactOptions | None = None,
                  on_result: Callable[[int, ContactResult], None] | None = None
                  ) -> tuple[list[ContactResult], ContactSummary]:
-    """Play each target in turn (planning included in the wall time); after a failure the
-    robot is put back standing, so that one bad contact does not spoil the next."""
+    """Play each target in turn (planning included in the wall time), each from the standing
+    robot, as a campaign plays its contacts: the contact motion is certified from the stance
+    (after a success the robot used to go on from where the release left it, and played a
+    motion nobody had checked: one of 20 broke balance by 16 mm so)."""
     results, walls = [], []
     for i, target in enumerate(targets):
+        robot.stand()
         t = time.perf_counter()
         res = play_target(robot, side, target, options)
         walls.append(time.perf_counter() - t)
         results.append(res)
-        if not res.success:
-            robot.stand()
         if on_result is not None:
             on_result(i, res)
     return results, ContactSummary.of(results, walls)
