@@ -122,3 +122,8 @@ def get_chain(name: str) -> Chain:
         return _CHAINS[name]
     except (KeyError, TypeError):
         raise InvalidName("chain", name, CHAIN_NAMES) from None
+
+
+def other_side(name: str) -> str:
+    """The side of the other chain than ``name``'s (its idle arm, its other leg)."""
+    return "right" if get_chain(name).side == "left" else "left"

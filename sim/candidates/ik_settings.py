@@ -39,8 +39,8 @@ class IKSettings:
             from the stance to its random goal in the free motion: its shoulder
             (``arm_<s>_2_joint``) stalled at its effort limit 27-43 deg behind the reference in
             16 of 64 replayed contacts (11 balance failures), and its wrist met the table or a
-            thigh; at the stance it moves with the torso only and needs at most 64 % of any
-            joint's effort (1 in 10 of a paper pool's postures, against 115-118 % drawn).
+            thigh; at the stance it moves with the torso only, its largest static torque 0.61
+            of its effort limit over every fifth posture of the paper pool (drawn: up to 1.18).
     """
 
     joint_margin_rad: float = 0.05

@@ -40,7 +40,7 @@ import pinocchio as pin
 
 from planecal.errors import PlanecalError
 from planecal.models import Bench, get_chain, idle_arm_posture, load_pinocchio_model
-from planecal.models.chains import TORSO_JOINTS
+from planecal.models.chains import TORSO_JOINTS, other_side
 from planecal.models.lie import ca_so3_exp
 from planecal.models.statics import arm_joint_names
 from planecal.paths import cache_root
@@ -54,7 +54,6 @@ FIXED_JOINT_PREFIXES = ("gripper_", "head_")
 """Joints held at 0: the grippers (the bench gripper is rigid) and the head (plays no part).
 The other arm is held too, at its idle posture (`IKSettings.hold_idle_arm`)."""
 FEET = {"left": "left_sole_link", "right": "right_sole_link"}
-OTHER_SIDE = {"left": "right", "right": "left"}
 REVERSED_STATUS = "Contact_Normal_Reversed"
 """Status of a solve stopped after its first phase with the hand upside down."""
 
@@ -103,8 +102,7 @@ class PostureIK:
         self.polygon = support_polygon(self.bench)
         self.support = self.polygon.simplified()  # the constraint: fewer edges, a bit inside
         names = self.kin.joint_names
-        held = idle_arm_posture(OTHER_SIDE[self.chain.side]) if self.settings.hold_idle_arm \
-            else {}
+        held = idle_arm_posture(other_side(side)) if self.settings.hold_idle_arm else {}
         self.free = np.array([i for i, n in enumerate(names)
                               if not n.startswith(FIXED_JOINT_PREFIXES) and n not in held])
         self.fixed_q = np.array([held.get(n, 0.0) for n in names])

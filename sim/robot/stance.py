@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.models import CHAIN_NAMES, get_chain
+from planecal.models.chains import other_side
 from planecal.sim.ik.planning_model import PlanningModel
 from planecal.sim.ik.whole_body_ik import WholeBodyIK
 
@@ -40,7 +41,7 @@ def close_stance(ik: WholeBodyIK, q: np.ndarray, side: str, iterations: int = 30
     """``q`` with the ``side`` chain's joints kept and both soles at the IK's targets (base and
     other leg solved by Gauss-Newton: 12 unknowns, 12 equations)."""
     r = ik.robot
-    other = "right" if get_chain(side).side == "left" else "left"
+    other = other_side(side)
     active = ik.active_indices(side, tuple(f"leg_{other}_{i}_joint" for i in range(1, 7)))
     q = q.copy()
     err = np.inf
@@ -84,7 +85,7 @@ def counterweight(ik: WholeBodyIK, q: np.ndarray, side: str, com_xy: np.ndarray,
     one mass left to carry it back.
     """
     r = ik.robot
-    other = "right" if get_chain(side).side == "left" else "left"
+    other = other_side(side)
     names = list(get_chain(other).arm_joints)
     iv = np.array([r.idx_v(n) for n in names])
     iq = np.array([r.idx_q(n) for n in names])
