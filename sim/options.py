@@ -181,7 +181,15 @@ class ContactOptions:
         steady_force_n: spread [N] of the F/T force over ``steady_window_s`` under which the
             reading counts as steady.
         steady_window_s: that window [s].
-        descent_speed_m_s: go-to-contact speed [m/s] along the plane normal.
+        descent_speed_m_s: go-to-contact speed [m/s] along the plane normal ...
+        contact_zone_m: ... down to this height [m] above the planned contact, below which
+            the descent slows to ...
+        contact_speed_m_s: ... this [m/s] (and below: the true table can be lower than the
+            planned one). At 0.05 m/s all the way, some postures hit the table at 100-170 N
+            within one control period (the hand stiffly coupled to the body: a large apparent
+            mass along the normal): 6 of the 10 failed contacts of `default` seeds 0-4, all but
+            one the same pool row, which touched cleanly at 0.02 m/s in every replayed seed.
+            About 0.8 s more per contact.
         max_acceleration_m_s2: bound [m/s^2] on the change of the descent speed.
         running_tare_s: time constant [s] of the F/T re-tare while descending free.
         contact_force_n: normal force [N] (filtered estimate) that declares a contact ...
@@ -195,7 +203,13 @@ class ContactOptions:
             pressure is inside the fingertip triangle (three touch: the hand is stiff).
         inside_margin_m: how far [m] inside the triangle the centre of pressure must be to
             count as a 3-point contact (the nominal geometry is off by millimetres).
-        max_angular_speed_rad_s: turning speed [rad/s] while one or two fingertips touch.
+        max_angular_speed_rad_s: turning speed [rad/s] while one or two fingertips touch ...
+        pivot_slowdown: ... times this each time the loaded side of the hand flips (it rocked
+            past the 3-point pose), down to ...
+        min_pivot_fraction: ... this fraction of ``max_angular_speed_rad_s``. At a constant
+            0.08 rad/s some far, lateral postures rocked from one fingertip to the other two
+            every 0.1-0.2 s for the whole timeout (12 of 191 contacts of `quick` seeds 0-3); at
+            0.02 rad/s those settled, but a first touch 1-2 deg off would take seconds to turn.
         tangential_gain_m_per_ns: admittance [m/(N s)] to the tangential force ...
         torsion_gain_rad_per_nms: ... and [rad/(N m s)] to the moment about the normal: the
             hand yields to friction instead of storing it (stick-slip rocks the contact).
@@ -236,6 +250,8 @@ class ContactOptions:
     steady_force_n: float = 0.1
     steady_window_s: float = 0.15
     descent_speed_m_s: float = 0.05
+    contact_zone_m: float = 0.025
+    contact_speed_m_s: float = 0.02
     max_acceleration_m_s2: float = 0.5
     running_tare_s: float = 0.2
     contact_force_n: float = 4.0
@@ -250,6 +266,8 @@ class ContactOptions:
     torsion_gain_rad_per_nms: float = 0.3
     max_normal_speed_m_s: float = 0.03
     max_angular_speed_rad_s: float = 0.08
+    pivot_slowdown: float = 0.5
+    min_pivot_fraction: float = 0.125
     moment_tolerance_nm: float = 0.05
     force_tolerance_n: float = 2.0
     n_aligned_samples: int = 5
@@ -276,6 +294,9 @@ class ContactOptions:
             raise PlanecalError("release_clearance_m must not be below release_height_m")
         if self.approach_height_m > self.transfer_height_m:
             raise PlanecalError("approach_height_m must not exceed transfer_height_m")
+        for k in ("pivot_slowdown", "min_pivot_fraction"):
+            if getattr(self, k) > 1:
+                raise PlanecalError(f"contact option {k} must be in (0, 1]; got {getattr(self, k)}")
 
     @property
     def samples_averaged(self) -> int:

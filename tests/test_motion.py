@@ -78,3 +78,30 @@ def test_a_margin_the_feet_cannot_give_is_refused(certified):
     assert not isinstance(check, ContactMotion)
     assert check.reason == "motion_balance"
     assert 0 < check.cop_margin_min_m < polygon_margin_m(strict.support, strict.support.mean(0))
+
+
+def test_the_certificate_reads_only_the_options_the_pool_key_holds(certified, monkeypatch):
+    """The contact-phase options (descent, alignment, recording) change neither a planned
+    motion nor the pool key, so they can change without rebuilding a pool; an option the plan
+    times a motion with changes both."""
+    from planecal.sim.candidates import cache
+
+    _, _, planner, goals = certified
+    episode_only = dict(descent_speed_m_s=0.03, contact_zone_m=0.01, contact_speed_m_s=0.01,
+                        pivot_slowdown=0.25, align_timeout_s=3.0, max_force_n=80.0)
+    slower = dict(min_free_duration_s=4.0)
+    plans = {}
+    for name, kw in (("default", {}), ("episode_only", episode_only), ("slower", slower)):
+        p = MotionPlanner(planner.planning, ContactOptions(**kw), planner.collision,
+                          TINY.motion_limits())
+        plans[name] = p.plan("left", goals[0])
+    a, b, c = plans["default"], plans["episode_only"], plans["slower"]
+    assert a.durations_s == b.durations_s
+    assert all(np.array_equal(u, v) for u, v in zip(a.waypoints, b.waypoints))
+    assert min(c.durations_s) >= 4.0 > min(a.durations_s)
+
+    key = cache.pool_key(TINY)
+    monkeypatch.setattr(cache, "ContactOptions", lambda: ContactOptions(**episode_only))
+    assert cache.pool_key(TINY) == key
+    monkeypatch.setattr(cache, "ContactOptions", lambda: ContactOptions(**slower))
+    assert cache.pool_key(TINY) != key

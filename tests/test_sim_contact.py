@@ -34,17 +34,16 @@ def test_one_contact_reaches_three_points_on_the_true_table(played):
 
 
 def test_the_hand_meets_the_table_at_the_contact_speed(played):
-    """The descent slows to CONTACT_SPEED_M_S over the last CONTACT_ZONE_M above the planned
+    """The descent slows to contact_speed_m_s over the last contact_zone_m above the planned
     contact: the true contact frame's normal speed over the 20 ms before the first fingertip
     touches is about that (at the 0.05 m/s go-to-contact speed some postures hit at 100-170 N)."""
-    from planecal.sim.control.contact import CONTACT_SPEED_M_S
-
+    o = sim.ContactOptions()
     s = played.series
     first = int(np.argmax(s.n_touching > 0))
     before = (s.t_s > s.t_s[first] - 0.02) & (np.arange(len(s.t_s)) < first)
     speed = -np.polyfit(s.t_s[before], s.normal_distance_m[before], 1)[0]
-    assert speed == pytest.approx(CONTACT_SPEED_M_S, rel=0.25)
-    assert sim.ContactOptions().descent_speed_m_s > 2 * CONTACT_SPEED_M_S
+    assert speed == pytest.approx(o.contact_speed_m_s, rel=0.25)
+    assert o.descent_speed_m_s > 2 * o.contact_speed_m_s
 
 
 def test_recorded_encoders_put_the_true_model_on_the_truth(played, truth):
@@ -148,13 +147,14 @@ def test_the_posture_pull_of_the_contact_phases_ramps_in_from_rest(robot):
 def test_the_pivoting_slows_down_each_time_the_hand_rocks_past_the_three_point_pose(robot):
     """On one or two fingertips the hand pivots towards the others at max_angular_speed_rad_s.
     A pivot that turns against the last one means the hand rocked past the 3-point pose: the
-    speed halves (PIVOT_SLOWDOWN), down to MIN_PIVOT_FRACTION of the maximum; pivots that keep
+    speed halves (pivot_slowdown), down to min_pivot_fraction of the maximum; pivots that keep
     their direction leave it. At a constant speed, far lateral postures rocked between
     fingertips until the alignment timed out (12 of 191 contacts of four quick campaigns)."""
-    from planecal.sim.control.contact import MIN_PIVOT_FRACTION, PIVOT_SLOWDOWN, ContactEpisode
+    from planecal.sim.control.contact import ContactEpisode
 
     ep = ContactEpisode(robot, "left")
-    top = ep.o.max_angular_speed_rad_s
+    top, slow, floor = (ep.o.max_angular_speed_rad_s, ep.o.pivot_slowdown,
+                        ep.o.min_pivot_fraction)
     ep._pivot_speed, ep._last_pivot = top, None
     x, y = np.array([1.0, 0.0]), np.array([0.0, 1.0])
     for d in (x, x, 0.6 * x + 0.8 * y, y):  # turning, never against the last: full speed
@@ -165,7 +165,7 @@ def test_the_pivoting_slows_down_each_time_the_hand_rocks_past_the_three_point_p
         for d in (-y, y):
             ep._update_pivot(d)
             speeds.append(ep._pivot_speed)
-    assert speeds[0] == pytest.approx(PIVOT_SLOWDOWN * top)
-    assert speeds[1] == pytest.approx(PIVOT_SLOWDOWN**2 * top)
-    assert min(speeds) == pytest.approx(MIN_PIVOT_FRACTION * top)
+    assert slow == 0.5 and speeds[0] == pytest.approx(slow * top)
+    assert speeds[1] == pytest.approx(slow**2 * top)
+    assert min(speeds) == pytest.approx(floor * top)
     assert all(b <= a for a, b in zip(speeds, speeds[1:]))

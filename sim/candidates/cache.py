@@ -26,6 +26,8 @@ from planecal.models import SRDF_PATH, URDF_PATH, Bench
 from planecal.paths import cache_root
 from planecal.sim.candidates.config import CandidatesConfig
 from planecal.sim.candidates.generate import generate_pool
+from planecal.sim.control.motion import MotionTiming
+from planecal.sim.options import ContactOptions
 
 POOL_FILE = "pool.npz"
 STATS_FILE = "pool_stats.json"
@@ -33,10 +35,11 @@ CHECKPOINT_FILE = "attempts.partial.npz"
 _SIM = Path(__file__).parents[1]
 _SOURCES = [Path(__file__).parent, Path(pool_file.__file__), Path(models.__file__).parent,
             _SIM / "ik", _SIM / "control" / "motion.py", _SIM / "control" / "zmp.py",
-            _SIM / "options.py", _SIM / "world" / "geometry.py"]
+            _SIM / "world" / "geometry.py"]
 """The code a pool depends on: the generator, the pool file format, the robot models (with the
-rigid transforms of `planecal.models.lie`), and the contact-motion certificate (the planner,
-its whole-body IK, the contact options it times the motion with)."""
+rigid transforms of `planecal.models.lie`), and the contact-motion certificate (the planner and
+its whole-body IK). Of `planecal.sim.options` the key holds only the values the planner times a
+motion with (`MotionTiming`), not the source: the contact-phase options change no pool."""
 
 
 def _source_digest() -> str:
@@ -60,6 +63,7 @@ def pool_key(config: CandidatesConfig, bench: Bench | None = None) -> str:
         "versions": {"casadi": ca.__version__, "pinocchio": pin.__version__,
                      "coal": coal.__version__, "numpy": np.__version__},
         "source": _source_digest(),
+        "motion_timing": dataclasses.asdict(MotionTiming.of(ContactOptions())),
     }
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:24]
 

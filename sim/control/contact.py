@@ -45,23 +45,6 @@ BOOST_PER_TICK = 1.03
 """Growth of the fine rotational gain per control tick while the hand pivots unnoticed."""
 MAX_BOOST = 20.0
 """Largest boost of the fine gain."""
-PIVOT_SLOWDOWN = 0.5
-"""Factor on the pivoting speed each time the loaded side of the hand flips (the hand rocked
-past the 3-point pose). At a constant 0.08 rad/s some far, lateral postures rocked from one
-fingertip to the other two every 0.1-0.2 s for the whole 6 s timeout (12 of 191 contacts of
-`quick` seeds 0-3 with the idle arm held); at 0.02 rad/s those settled, but a first touch 1-2
-deg off would take seconds to turn."""
-MIN_PIVOT_FRACTION = 0.125
-"""Slowest pivoting speed, as a fraction of ``max_angular_speed_rad_s``."""
-CONTACT_ZONE_M = 0.025
-"""Height [m] above the planned contact below which the guarded descent slows to
-`CONTACT_SPEED_M_S`. At the 0.05 m/s go-to-contact speed some postures hit the table at
-100-170 N within one control period (the hand stiffly coupled to the body: a large apparent
-mass along the normal); in `default` seeds 0-4 that was 6 of the 10 failed contacts, all but
-one the same pool row, which at 0.02 m/s touched cleanly in every replayed seed."""
-CONTACT_SPEED_M_S = 0.02
-"""Speed [m/s] of the last `CONTACT_ZONE_M` of the descent (and below: the true table can be
-lower than the planned one). About 0.8 s more per contact than at the go-to-contact speed."""
 CONTACT_POSTURE_WEIGHT = 0.1
 """Posture pull [1/rad] of the contact phases (above the leg damping: the legs follow too)."""
 
@@ -106,12 +89,12 @@ class ContactEpisode(FreeMotionEpisode):
 
     def descend(self, p_goal: np.ndarray, fast: bool = True) -> None:
         """Guarded descent along the contact normal: fast down to the approach height, then
-        at the go-to-contact speed, and at `CONTACT_SPEED_M_S` over the last `CONTACT_ZONE_M`
-        above the planned contact, until the normal force (the table pushes the hand up)
-        exceeds the threshold for N_f samples. The speed changes at a bounded acceleration (a
-        jerk would read as a contact force). While the hand is clearly free the F/T estimate
-        keeps re-taring slowly (``running_tare_s``), so that the contact is felt, and its
-        moments computed, against a fresh zero."""
+        at the go-to-contact speed, and at ``contact_speed_m_s`` over the last
+        ``contact_zone_m`` above the planned contact, until the normal force (the table pushes
+        the hand up) exceeds the threshold for N_f samples. The speed changes at a bounded
+        acceleration (a jerk would read as a contact force). While the hand is clearly free
+        the F/T estimate keeps re-taring slowly (``running_tare_s``), so that the contact is
+        felt, and its moments computed, against a fresh zero."""
         o = self.o
         count, speed = 0, 0.0
         dv = o.max_acceleration_m_s2 * self.dt
@@ -119,8 +102,8 @@ class ContactEpisode(FreeMotionEpisode):
         while count < o.n_force_samples:
             h = self.height_above(p_goal)
             target = (o.lift_speed_m_s if fast and h > o.approach_height_m
-                      else o.descent_speed_m_s if h > CONTACT_ZONE_M
-                      else min(o.descent_speed_m_s, CONTACT_SPEED_M_S))
+                      else o.descent_speed_m_s if h > o.contact_zone_m
+                      else min(o.descent_speed_m_s, o.contact_speed_m_s))
             speed = float(np.clip(target, speed - dv, speed + dv))
             self.tick(self.contact_step(np.array([0, 0, -speed, 0, 0, 0])))
             count = count + 1 if self.wrench[2] > o.contact_force_n else 0  # table pushes up
@@ -183,12 +166,12 @@ class ContactEpisode(FreeMotionEpisode):
         self._last_moment = m_xy.copy()
 
     def _update_pivot(self, d: np.ndarray) -> None:
-        """Slow the pivoting down (`PIVOT_SLOWDOWN`) when its direction ``d`` turns against the
+        """Slow the pivoting down (``pivot_slowdown``) when its direction ``d`` turns against the
         last one: the hand overshot the 3-point pose and rocks onto the other fingertips."""
         last = self._last_pivot
         if last is not None and d @ last < 0:
-            self._pivot_speed = max(PIVOT_SLOWDOWN * self._pivot_speed,
-                                    MIN_PIVOT_FRACTION * self.o.max_angular_speed_rad_s)
+            self._pivot_speed = max(self.o.pivot_slowdown * self._pivot_speed,
+                                    self.o.min_pivot_fraction * self.o.max_angular_speed_rad_s)
         self._last_pivot = d
 
     def align(self, p_goal: np.ndarray) -> None:

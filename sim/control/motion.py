@@ -15,7 +15,7 @@ plan cannot see (the true geometry, compliance, contact dynamics, noise).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pinocchio as pin
@@ -139,12 +139,36 @@ class ContactMotion:
         return float(sum(self.durations_s))
 
 
-def free_duration(ik: WholeBodyIK, o: ContactOptions, q_from: np.ndarray, q_to: np.ndarray,
-                  side: str, support: np.ndarray, data: pin.Data | None = None) -> float:
+@dataclass(frozen=True)
+class MotionTiming:
+    """The `ContactOptions` a planned motion depends on, and only those: the pool key hashes
+    their values (`planecal.sim.candidates.cache`), so the contact-phase options (descent,
+    alignment, recording) can change without rebuilding a pool, and reading any other option
+    here fails (an AttributeError) instead of certifying with an unhashed value."""
+
+    transfer_height_m: float
+    approach_height_m: float
+    free_speed_rad_s: float
+    body_speed_rad_s: float
+    max_cop_shift_m: float
+    hand_speed_m_s: float
+    hand_speed_rad_s: float
+    min_free_duration_s: float
+    target_force_n: float
+
+    @classmethod
+    def of(cls, options: ContactOptions | MotionTiming) -> MotionTiming:
+        return cls(**{f.name: getattr(options, f.name) for f in fields(cls)})
+
+
+def free_duration(ik: WholeBodyIK, o: ContactOptions | MotionTiming, q_from: np.ndarray,
+                  q_to: np.ndarray, side: str, support: np.ndarray,
+                  data: pin.Data | None = None) -> float:
     """Duration [s] of a min-jerk free motion: bounded joint speeds (the legs and the torso
     pitch, which carry the CoM, slower), bounded hand speeds, and slow enough that the planned
     centre of pressure (inertia and angular momentum included) stays within
     ``max_cop_shift_m`` of the static one and inside the feet (`cop_limited_duration`)."""
+    o = MotionTiming.of(o)
     model = ik.robot.model
     dq = np.abs(pin.difference(model, q_from, q_to))
     body = _body_indices(ik.robot)
@@ -188,7 +212,7 @@ class MotionPlanner:
 
     Args:
         planning: the controller's model (nominal for the pool and the experiment).
-        options: the contact state machine's knobs (speeds, heights, target force).
+        options: the contact state machine's knobs; the plan reads its `MotionTiming`.
         collision: clearance queries of the nominal scene
             (`planecal.sim.candidates.collision.CollisionScene`).
         limits: what a certified motion keeps to.
@@ -199,7 +223,7 @@ class MotionPlanner:
     def __init__(self, planning: PlanningModel, options: ContactOptions, collision,
                  limits: MotionLimits | None = None, support: np.ndarray | None = None):
         self.planning = planning
-        self.o = options
+        self.o = MotionTiming.of(options)
         self.collision = collision
         self.limits = limits = limits or MotionLimits()
         self.ik = WholeBodyIK(planning, IKOptions(limit_margin_rad=limits.joint_margin_rad))
