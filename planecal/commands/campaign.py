@@ -88,4 +88,7 @@ def _print_summary(rep: dict, out: Path) -> None:
     rec = rep["recovery"]
     print(f"  recovery: NEES {rec['nees']:.1f} for {rec['dof']} degrees of freedom; "
           f"total {rep['timings_s']['total']:.0f} s on {rep['run']['workers']} worker(s)")
-    print(f"  report: {out / 'report.md'}; recording: {out / 'recording.rrd'}")
+    recorded = rep["scenario"]["tables"].get("recording", {}).get("enabled", True)
+    where = (f"recording: {out / 'recording.rrd'}" if recorded
+             else "no recording ([recording] enabled = false)")
+    print(f"  report: {out / 'report.md'}; {where}")
