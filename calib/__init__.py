@@ -24,6 +24,7 @@ from planecal.calib.estimation.identify import (
     IdentificationProblem,
     build_identification_problem,
     solve,
+    studentized_d2,
 )
 from planecal.calib.estimation.prior import GaussianPrior
 from planecal.calib.estimation.residuals import residual_stats
@@ -102,5 +103,6 @@ __all__ = [
     "save_pool",
     "select_by_cv",
     "solve",
+    "studentized_d2",
     "write_urdf",
 ]

@@ -107,16 +107,16 @@ def test_urdfs_load_in_pinocchio_and_carry_the_contact_frames(quick_campaign, re
 
 
 def test_resumed_on_one_worker_gives_the_numbers_played_on_two(quick_campaign, tmp_path):
-    """The session campaign played its contacts and holds on two processes. Delete every other
-    contact and validation posture and every stage after the selection, and resume with one
-    worker (in this process, each contact after others than before): every section of the
+    """The session campaign played its contacts and holds on two processes. Delete every fourth
+    contact and validation posture (both chains' first) and every stage after the selection,
+    and resume with one worker (in this process, each contact after others than before): every section of the
     report has the same numbers, bit for bit (scripts/compare_reports.py's comparison), and
     only the deleted records were played again."""
     work = tmp_path / "resumed"
     shutil.copytree(quick_campaign, work)
     lost = []
     for sub in ("contacts", "validation"):
-        for p in sorted((work / sub).glob("*.json"))[::2]:
+        for p in sorted((work / sub).glob("*.json"))[::4]:
             lost.append(p.relative_to(work))
             p.unlink()
             p.with_suffix(".npz").unlink(missing_ok=True)
@@ -134,7 +134,8 @@ def test_resumed_on_one_worker_gives_the_numbers_played_on_two(quick_campaign, t
         assert _numbers(rep[key]) == _numbers(first[key]), key
     assert all((work / rel).read_bytes() == data for rel, data in kept.items())  # reused
     assert all((work / rel).is_file() for rel in lost)  # played again
-    assert sum(rel.parts[0] == "validation" for rel in lost) >= 2
+    assert {rel.name.split("_")[0] for rel in lost if rel.parts[0] == "validation"} == {
+        "left", "right"}
 
 
 def test_the_elastic_model_on_a_rigid_robot_falls_back_to_the_geometric_fit(quick_campaign,

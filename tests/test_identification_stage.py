@@ -48,3 +48,64 @@ def test_without_a_known_noise_model_lm_stays_the_estimate(left_contacts):
     model, base, post = left_contacts
     res, estimator = estimate(model, base, post, NOISE, "unweighted", max_iterations=2)
     assert estimator == LM and not res.converged
+
+
+def test_the_studentized_residual_is_the_leave_one_out_prediction_error(left_contacts):
+    """For a least-squares fit, a posture's residual under its own residual covariance (the
+    fit's leverage removed) is the Mahalanobis norm of its prediction error by the fit without
+    it, under that prediction's covariance (equal for a linear model; here the model is
+    nonlinear, linearised at two estimates a few micrometres apart)."""
+    model, base, post = left_contacts
+    problem = calib.build_identification_problem(model, post, NOISE, "gls", base)
+    full = calib.solve(problem)
+    d2 = calib.studentized_d2(problem, full.xb)
+    q = post["left"]
+    S = NOISE.covariances(model.evaluate(post, base.to_full(full.xb)).J_q)
+    for i in (0, 7, 21, 39):
+        rest = {"left": np.delete(q, i, axis=0)}
+        loo = calib.solve(calib.build_identification_problem(model, rest, NOISE, "gls", base))
+        st = model.evaluate({"left": q[i:i + 1]}, base.to_full(loo.xb))
+        R = base.regressor(st.J_x)
+        C = NOISE.covariances(st.J_q)[0] + R @ loo.covariance @ R.T
+        want = float(st.y[0] @ np.linalg.solve(C, st.y[0]))
+        assert d2[i] == pytest.approx(want, rel=0.02), i
+    # leverage only adds: the studentized norm is never below the plain one
+    st = model.evaluate(post, base.to_full(full.xb))
+    plain = np.einsum("mi,mij,mj->m", st.y, np.linalg.inv(S), st.y)
+    assert np.all(d2 >= plain - 1e-9) and np.median(d2 / plain) > 1.1
+
+
+def test_a_contact_on_the_table_edge_is_rejected_not_the_good_ones_it_hides_behind(bench):
+    """Recorded by `planecal campaign` (tests/data: a random design of `default` seed 9): one
+    declared contact rests a fingertip on the table's edge (true tilt 2.7 deg). Fitted with it,
+    the weak design bends so that three good contacts have larger plain Mahalanobis residuals
+    than it; rejecting those, as the plain test did, left a base parameter unidentified and the
+    campaign stopped. The studentized residual rejects the edge contact, and only it."""
+    import json
+    from pathlib import Path
+
+    from planecal.campaign.identification_stage import identify_contacts
+
+    doc = json.loads((Path(__file__).parent / "data" /
+                      "edge_contact_default_random_seed9.json").read_text())
+    noise = calib.NoiseModel(**{k: tuple(v) if isinstance(v, list) else v
+                                for k, v in doc["noise"].items()})
+    model = calib.build_model(bench)
+    base = calib.analyse(model, seed=doc["seed"])
+    sigma = calib.ErrorSigmas()
+    base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
+    contacts = doc["contacts"]
+    edge = [(c["side"], c["row"]) for c in contacts if not c["true_three_point"]]
+    assert edge == [("left", 285)]
+
+    res, used, rejected, estimator = identify_contacts(model, base, contacts, noise)
+    assert [(c["side"], c["row"]) for c in rejected] == edge
+    assert estimator == LM and res.converged and len(used) == len(contacts) - 1
+
+    post = {s: np.array([c["q_encoders"] for c in contacts if c["side"] == s])
+            for s in ("left", "right")}
+    with_edge, _ = estimate(model, base, post, noise, "gls")
+    st = model.evaluate(post, base.to_full(with_edge.xb))
+    plain = np.einsum("mi,mij,mj->m", st.y, np.linalg.inv(noise.covariances(st.J_q)), st.y)
+    order = [(c["side"], c["row"]) for s in ("left", "right") for c in contacts if c["side"] == s]
+    assert order[int(np.argmax(plain))] not in edge  # what the plain test rejected first

@@ -291,6 +291,49 @@ def estimator_covariance(problem: IdentificationProblem, xb: np.ndarray) -> tupl
     return chi2 * JtJ_inv, float("nan")
 
 
+def studentized_d2(problem: IdentificationProblem, xb: np.ndarray) -> np.ndarray:
+    """Each posture's residual at ``xb``, as a squared Mahalanobis norm under its own residual
+    covariance ``[(I - H) Sigma (I - H)^T]_ii`` (H: the fit's hat matrix, linearised at ``xb``,
+    the prior included).
+
+    For a linear GLS fit without prior this is the norm of the posture's prediction error by
+    the fit without it (leave one out): chi2 with 3 dof for a good posture, whatever its
+    leverage. The norm under Sigma alone shrinks as a posture pulls the fit towards itself, so
+    in a weak design a bad posture hides behind good ones: a random design of `default` seed 9
+    with one contact on the table's edge (2.7 deg tilt) put 3 good contacts above it, and
+    rejecting those left the design rank-deficient. Directions that a posture alone determines
+    (no residual variance left) are not tested. Unknown noise: in units of a unit encoder noise.
+    """
+    model, base = problem.model, problem.base
+    st = model.evaluate(problem.postures, base.to_full(xb))
+    noise = problem.noise if problem.noise.is_known else NoiseModel(encoder_sigma_rad=1.0)
+    S = noise.covariances(st.J_q)
+    m = len(S)
+    W = _whitening(problem, st.J_q)
+    Rb = base.regressor(st.J_x).reshape(m, 3, base.n_base)
+    J = np.einsum("mij,mjk->mik", W, Rb).reshape(-1, base.n_base)
+    A = J.T @ J
+    if problem.prior is not None:
+        A = A + np.diag(problem.prior.sqrt_information ** 2)
+    # y = (I - H) eps with H = Rb A^-1 J^T W: its covariance's diagonal blocks
+    G = np.einsum("mji,mjk->mik", W, J.reshape(m, 3, -1)).reshape(-1, base.n_base)  # W^T J
+    H = Rb.reshape(-1, base.n_base) @ np.linalg.solve(A, G.T)
+    M = np.eye(3 * m) - H
+    Sd = np.zeros((3 * m, 3 * m))
+    for i in range(m):
+        Sd[3 * i:3 * i + 3, 3 * i:3 * i + 3] = S[i]
+    C = (M @ Sd @ M.T).reshape(m, 3, m, 3)[np.arange(m), :, np.arange(m), :]
+    d2 = np.empty(m)
+    for i in range(m):
+        L = np.linalg.cholesky(S[i])
+        Ct = np.linalg.solve(L, np.linalg.solve(L, C[i]).T)  # L^-1 C L^-T, eigenvalues in [0, 1]
+        lam, U = np.linalg.eigh(0.5 * (Ct + Ct.T))
+        z = U.T @ np.linalg.solve(L, st.y[i])
+        keep = lam > 1e-6
+        d2[i] = float(np.sum(z[keep] ** 2 / lam[keep]))
+    return d2
+
+
 def _per_chain_stats(st) -> dict:
     out = {side: residual_stats(st.y[st.side == side]) for side in dict.fromkeys(st.side)}
     out["all"] = residual_stats(st.y)

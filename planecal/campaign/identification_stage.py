@@ -1,10 +1,13 @@
 """Identify both chains jointly (torso shared) from the contacts the controller declared good.
 
 The controller can declare a 2-point contact aligned (its F/T estimate is biased by the nominal
-model), and such a posture misleads the calibration. Without peeking at the truth, the
-identification rejects contacts whose Mahalanobis residual is implausible under the noise model
-(chi2 with 3 degrees of freedom, 0.1 % tail, scaled by the median when the noise model is too
-optimistic), one at a time, refitting after each, at most ``max_rejected_fraction`` of them.
+model), or a contact whose third fingertip rests on the table's edge, and such a posture misleads
+the calibration. Without peeking at the truth, the identification rejects contacts whose
+studentized residual (`planecal.calib.studentized_d2`: the Mahalanobis norm under the residual's
+own covariance, leverage removed) is implausible (chi2 with 3 degrees of freedom, 0.1 % tail,
+scaled by the median when the noise model is too optimistic), one at a time, refitting after
+each, at most ``max_rejected_fraction`` of them, and never one whose removal would leave a base
+parameter unidentified.
 
 The estimator is the paper's: Levenberg-Marquardt on the base parameters. When it does not
 converge, the data leave a direction nearly flat and LM crawls along it (measured on the paper
@@ -24,11 +27,14 @@ from planecal.calib import (
     CalibrationResult,
     ErrorSigmas,
     GaussianPrior,
+    IdentificationProblem,
     NoiseModel,
     PlaneContactModel,
     build_identification_problem,
     solve,
+    studentized_d2,
 )
+from planecal.calib.estimation.identify import rank_deficiency
 from planecal.errors import PlanecalError
 
 _CHI2_MEDIAN_3 = float(stats.chi2.median(3))
@@ -37,6 +43,11 @@ LM = "levenberg_marquardt"
 MAP_FALLBACK = "map_after_lm_failed"
 """The estimators of `identify_contacts`: LM, or MAP with the error model's prior when LM did
 not converge."""
+
+
+def fallback_prior(base: BaseParameters) -> GaussianPrior:
+    """The MAP fallback's prior: the error model's, flat on compliances."""
+    return GaussianPrior.from_error_sigmas(base, ErrorSigmas(), flat=("*.compliance",))
 
 
 def estimate(model: PlaneContactModel, base: BaseParameters, postures: dict,
@@ -49,18 +60,19 @@ def estimate(model: PlaneContactModel, base: BaseParameters, postures: dict,
                 max_iterations)
     if res.converged or weighting != "gls" or not noise.is_known:
         return res, LM
-    prior = GaussianPrior.from_error_sigmas(base, ErrorSigmas(), flat=("*.compliance",))
     return solve(build_identification_problem(model, postures, noise, weighting, base,
-                                              prior=prior), max_iterations), MAP_FALLBACK
+                                              prior=fallback_prior(base)), max_iterations), \
+        MAP_FALLBACK
 
 
-def mahalanobis(model: PlaneContactModel, result: CalibrationResult, postures: dict,
-                noise: NoiseModel, weighting: str) -> np.ndarray:
-    """Squared Mahalanobis norm of each posture's residual at the estimate (chain order)."""
-    st = model.evaluate(postures, result.base.to_full(result.xb))
-    noise = noise if noise.is_known else NoiseModel(encoder_sigma_rad=1.0)
-    S = noise.covariances(st.J_q)
-    d2 = np.einsum("mi,mij,mj->m", st.y, np.linalg.inv(S), st.y)
+def residual_d2(model: PlaneContactModel, result: CalibrationResult, postures: dict,
+                noise: NoiseModel, weighting: str, estimator: str = LM) -> np.ndarray:
+    """Each posture's studentized squared Mahalanobis residual at the estimate (chain order);
+    relative to the median (chi2 3-dof units) when the noise is unknown and unweighted."""
+    prior = fallback_prior(result.base) if estimator == MAP_FALLBACK else None
+    problem = IdentificationProblem(model, result.base, model.check_postures(postures), noise,
+                                    weighting, prior)
+    d2 = studentized_d2(problem, result.xb)
     return d2 if weighting == "gls" or noise.is_known else d2 / np.median(d2) * _CHI2_MEDIAN_3
 
 
@@ -80,15 +92,27 @@ def identify_contacts(model: PlaneContactModel, base: BaseParameters,
     while True:
         postures = _postures(model, used)
         res, estimator = estimate(model, base, postures, noise, weighting)
-        d2 = mahalanobis(model, res, postures, noise, weighting)
-        scale = max(1.0, float(np.median(d2)) / _CHI2_MEDIAN_3)
+        d2 = residual_d2(model, res, postures, noise, weighting, estimator)
+        threshold = _CHI2_TAIL_3 * max(1.0, float(np.median(d2)) / _CHI2_MEDIAN_3)
         order = [c for s in model.space.chains for c in used if c["side"] == s]
-        worst = int(np.argmax(d2))
-        if d2[worst] <= _CHI2_TAIL_3 * scale or len(rejected) >= max_rej:
+        bad = None
+        if len(rejected) < max_rej:
+            for i in np.argsort(-d2):
+                if d2[i] <= threshold:
+                    break
+                if _identifiable(model, res, [c for c in order if c is not order[i]]):
+                    bad = int(i)
+                    break
+        if bad is None:
             return res, order, rejected, estimator
-        bad = order[worst]
-        rejected.append({**bad, "d2": float(d2[worst]), "d2_threshold": _CHI2_TAIL_3 * scale})
-        used = [c for c in used if c is not bad]
+        rejected.append({**order[bad], "d2": float(d2[bad]), "d2_threshold": threshold})
+        used = [c for c in used if c is not order[bad]]
+
+
+def _identifiable(model: PlaneContactModel, res: CalibrationResult, contacts: list[dict]) -> bool:
+    """Whether ``contacts`` still identify every base parameter (at the current estimate)."""
+    st = model.evaluate(_postures(model, contacts), res.base.to_full(res.xb))
+    return not rank_deficiency(res.base.regressor(st.J_x))
 
 
 def compliance_test(result: CalibrationResult, alpha: float) -> dict:

@@ -55,7 +55,7 @@ class CandidatesConfig:
             URDF effort limits (checked after the IK; the IK itself bounds it
             ``IK_TORQUE_HEADROOM`` tighter).
         max_iterations: IPOPT iteration limit per solve.
-        solve_time_budget_s: IPOPT wall-time limit per solve [s].
+        solve_time_budget_s: IPOPT CPU-time limit per solve [s] (`IKSettings.time_budget_s`).
         max_attempts_factor: a target stops after this many times its quota of attempts.
         probe_attempts: a target whose first this-many attempts all fail is unreachable.
         seed: root seed; each attempt draws from (seed, chain, target, attempt index).

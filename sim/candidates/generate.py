@@ -5,8 +5,9 @@ run in rounds: a probe round (``probe_attempts``; all failed -> the target is un
 rounds sized from the acceptance rate seen so far, until the quota is met or the target's attempt
 budget is spent. A target keeps the first ``quota`` accepted attempts in index order. Round sizes
 depend only on earlier results, and each attempt only on its own seed, so the pool does not depend
-on the number of workers. Only an attempt stopped by the per-solve wall-time budget can differ
-between machines (it is reported as ``ik_time_budget``).
+on the number of workers. Only an attempt stopped by the per-solve CPU-time budget can differ
+between machines (it is reported as ``ik_time_budget``; none on the 2-core dev machine, loaded
+or not: a wall-time budget lost 40 % of the attempts of a pool built beside other work).
 """
 
 from __future__ import annotations

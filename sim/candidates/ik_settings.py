@@ -25,7 +25,10 @@ class IKSettings:
         shoulder_weight: weight of the shoulder term [1/rad^2] (0: off).
         max_iterations: IPOPT iteration limit (40: accepted solves take 19 iterations at the
             median, 32 at p90; beyond 40 the rare late convergers cost more than they give).
-        time_budget_s: IPOPT wall-time limit per solve [s].
+        time_budget_s: IPOPT CPU-time limit per solve [s] (process CPU, not wall time: with
+            the wall-time limit, a quick pool built beside other work, at nice 19, lost 162 of
+            402 attempts to it and 20 of its 120 candidates, where a quiet machine loses none,
+            and the cache kept that smaller pool under the same key).
         constraint_tolerance: IPOPT constraint-violation tolerance [m, rad].
         max_torque_ratio: bound on the touching arm's gravity torques over their effort limits
             (a bit under the 0.85 that the candidate check applies after the IK; inf: no bound).
@@ -82,6 +85,6 @@ class IKSettings:
         return {"ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.mu_strategy": "adaptive",
                 "ipopt.fast_step_computation": "yes", "ipopt.min_refinement_steps": 0,
                 "ipopt.max_iter": max_iterations or self.max_iterations,
-                "ipopt.max_wall_time": time_budget_s or self.time_budget_s,
+                "ipopt.max_cpu_time": time_budget_s or self.time_budget_s,
                 "ipopt.tol": 1e-4, "ipopt.constr_viol_tol": tol, "ipopt.acceptable_tol": 1e-2,
                 "ipopt.acceptable_iter": 2, "ipopt.acceptable_constr_viol_tol": tol}

@@ -26,7 +26,7 @@ guess of the joints (the paper's posture sampling); the base starts between the 
 the drawn legs give it from each standing foot. Plus soft self-collision terms
 (`planecal.sim.candidates.soft_terms`): thighs kept apart, shoulders kept off their limits. The
 target and the draw are solver parameters, so the solver is built once and reused; IPOPT's
-iteration and wall-time limits bound every solve (two phases, see `PostureIK.solve`).
+iteration and CPU-time limits bound every solve (two phases, see `PostureIK.solve`).
 """
 
 from __future__ import annotations
