@@ -208,6 +208,9 @@ def test_cluster_study_with_token_auth_gives_the_same_rows(ray_head, tmp_path, r
     out = tmp_path / "cluster"
     p = _planecal("study", study, "--out", out, "--address", address, env=env)
     assert p.returncode == 1, p.stderr[-3000:]
+    # stderr is not a terminal: no bar, but a line per finished run (the last says 4 of 4)
+    lines = [ln for ln in p.stderr.splitlines() if ln.startswith("study rt: ")]
+    assert len(lines) == 4 and lines[-1].startswith("study rt: 4/4 runs, 2 failed; "), lines
     rows = _rows(out)
     assert _untimed(rows) == _untimed(_rows(local))
     assert list(rows) == [f"train={t}__seed={s}" for t in (1, 30) for s in (0, 1)]

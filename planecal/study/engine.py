@@ -186,6 +186,8 @@ def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, 
     bar = tqdm(total=len(runs), initial=len(rows), desc=f"study {study.name} ({where})",
                unit="run", file=sys.stderr, disable=not progress or None, dynamic_ncols=True)
     bar.set_postfix_str(f"failed {failures}")
+    log = progress and bar.disable  # no bar (stderr is not a terminal): a line per run
+    t0, done_here = time.time(), 0
     try:
         while waiting or pending:
             while waiting and len(pending) < limit:
@@ -209,6 +211,13 @@ def _dispatch(ray, study, out, todo, rows, runs, grid_keys, pool, max_parallel, 
             write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
             bar.set_postfix_str(f"failed {failures}")
             bar.update(1)
+            done_here += 1
+            if log:
+                left = len(waiting) + len(pending)
+                eta = (time.time() - t0) / done_here * left
+                print(f"study {study.name}: {len(rows)}/{len(runs)} runs, {failures} failed; "
+                      f"{spec.run_id} {row['status']} in {time.time() - started:.0f} s; "
+                      f"ETA {eta / 60:.0f} min", file=sys.stderr, flush=True)
     finally:
         bar.close()
 
