@@ -18,6 +18,7 @@ from planecal.calib.design.information import (
 )
 from planecal.calib.design.iroc import IrocSelection, iroc, o1_along
 from planecal.calib.design.pool import ChainPostures, Pool, load_pool, save_pool
+from planecal.calib.estimation.consistency import BootstrapNees, bootstrap_nees
 from planecal.calib.estimation.estimators import Method, estimate
 from planecal.calib.estimation.identify import (
     CalibrationResult,
@@ -48,6 +49,8 @@ from planecal.models.parameters import ParameterSpace, chain_parameter_names
 from planecal.models.urdf import perturbed_urdf, write_urdf
 
 __all__ = [
+    "BootstrapNees",
+    "bootstrap_nees",
     "BaseParameters",
     "CalibrationResult",
     "CandidateInformation",

@@ -159,3 +159,23 @@ def quick_campaign(tmp_path_factory):
     run_campaign(load_scenario(Path(__file__).parents[1] / "scenarios" / "quick.toml"), out,
                  workers=2)
     return out
+
+
+@pytest.fixture(scope="session")
+def random_seed9_contacts(bench):
+    """The 54 contacts `planecal campaign` recorded for a random design of scenarios/default.toml,
+    seed 9 (tests/data): (geometric model, base parameters as the campaign remaps them, the
+    identification's noise model, the contact records). Left row 285 rests a fingertip on the
+    table's edge (declared 3-point, true tilt 2.66 deg); the design is weak (O1 0.47 / 0.58 of
+    the bound at k = 27 / 27)."""
+    import json
+
+    doc = json.loads((Path(__file__).parent / "data" /
+                      "edge_contact_default_random_seed9.json").read_text())
+    noise = calib.NoiseModel(**{k: tuple(v) if isinstance(v, list) else v
+                                for k, v in doc["noise"].items()})
+    model = calib.build_model(bench)
+    base = calib.analyse(model, seed=doc["seed"])
+    sigma = calib.ErrorSigmas()
+    base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
+    return model, base, noise, doc["contacts"]

@@ -109,9 +109,10 @@ def test_urdfs_load_in_pinocchio_and_carry_the_contact_frames(quick_campaign, re
 def test_resumed_on_one_worker_gives_the_numbers_played_on_two(quick_campaign, tmp_path):
     """The session campaign played its contacts and holds on two processes. Delete every fourth
     contact and validation posture (both chains' first) and every stage after the selection,
-    and resume with one worker (in this process, each contact after others than before): every section of the
-    report has the same numbers, bit for bit (scripts/compare_reports.py's comparison), and
-    only the deleted records were played again."""
+    and resume with one worker (in this process, each contact after others than before):
+    every section of the report has the same numbers, bit for bit
+    (scripts/compare_reports.py's comparison), and only the deleted records were played
+    again."""
     work = tmp_path / "resumed"
     shutil.copytree(quick_campaign, work)
     lost = []

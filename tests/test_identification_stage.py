@@ -75,26 +75,16 @@ def test_the_studentized_residual_is_the_leave_one_out_prediction_error(left_con
     assert np.all(d2 >= plain - 1e-9) and np.median(d2 / plain) > 1.1
 
 
-def test_a_contact_on_the_table_edge_is_rejected_not_the_good_ones_it_hides_behind(bench):
+def test_a_contact_on_the_table_edge_is_rejected_not_the_good_ones_it_hides_behind(
+        random_seed9_contacts):
     """Recorded by `planecal campaign` (tests/data: a random design of `default` seed 9): one
     declared contact rests a fingertip on the table's edge (true tilt 2.7 deg). Fitted with it,
     the weak design bends so that three good contacts have larger plain Mahalanobis residuals
     than it; rejecting those, as the plain test did, left a base parameter unidentified and the
     campaign stopped. The studentized residual rejects the edge contact, and only it."""
-    import json
-    from pathlib import Path
-
     from planecal.campaign.identification_stage import identify_contacts
 
-    doc = json.loads((Path(__file__).parent / "data" /
-                      "edge_contact_default_random_seed9.json").read_text())
-    noise = calib.NoiseModel(**{k: tuple(v) if isinstance(v, list) else v
-                                for k, v in doc["noise"].items()})
-    model = calib.build_model(bench)
-    base = calib.analyse(model, seed=doc["seed"])
-    sigma = calib.ErrorSigmas()
-    base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
-    contacts = doc["contacts"]
+    model, base, noise, contacts = random_seed9_contacts
     edge = [(c["side"], c["row"]) for c in contacts if not c["true_three_point"]]
     assert edge == [("left", 285)]
 

@@ -248,16 +248,22 @@ class Campaign:
                       "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
                       "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
 
-    def identify(self, contacts: list[dict], elastic: bool) -> tuple:
-        """The chain model (geometric or elastic), its base parameters, and
-        `identify_contacts`'s result, used and rejected contacts and estimator."""
+    def model_and_base(self, elastic: bool) -> tuple:
+        """The chain model (geometric or elastic) the identification fits, and its base
+        parameters (remapped as ``[identification] remap`` says)."""
         model = build_elastic_model(self.bench) if elastic else build_model(self.bench)
-        if elastic:
-            contacts = [with_ankle_wrench(c) for c in contacts]
         base = analyse(model, seed=self.seed)
         if self.sc.identification.remap == "prior":
             sigma = ErrorSigmas()  # the calibration's prior belief, not the injected truth's
             base = base.with_prior_remap(np.array([sigma.sigma(n) for n in model.space.names]))
+        return model, base
+
+    def identify(self, contacts: list[dict], elastic: bool) -> tuple:
+        """The chain model (geometric or elastic), its base parameters, and
+        `identify_contacts`'s result, used and rejected contacts and estimator."""
+        model, base = self.model_and_base(elastic)
+        if elastic:
+            contacts = [with_ankle_wrench(c) for c in contacts]
         noise = self.noise_models()[0]
         return (model, base, *identify_contacts(model, base, contacts, noise,
                                                 self.sc.identification.weighting))

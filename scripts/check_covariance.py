@@ -1,0 +1,92 @@
+"""Does a finished campaign's covariance describe its error? A parametric bootstrap, no truth.
+
+For each campaign folder: the identification's estimate taken as the truth, exact contacts of
+it at the postures the identification used, encoder noise, LM again, the NEES of each redraw
+against the estimate (`planecal.calib.bootstrap_nees`). A consistent estimator gives chi2 with
+n_b dof; a weak design, whose covariance is linearised where it no longer holds, gives far more.
+Beside it, the campaign's own NEES against the injected truth (which a real campaign does not
+have), to see whether the bootstrap tells them apart.
+
+    .venv/bin/python scripts/check_covariance.py runs/default_s0 runs/random_s9 --draws 8
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from _machine import machine_line  # noqa: E402
+
+from planecal.calib import IdentificationProblem, bootstrap_nees  # noqa: E402
+from planecal.campaign.run import Campaign  # noqa: E402
+from planecal.errors import PlanecalError  # noqa: E402
+from planecal.scenario import Scenario, with_overrides  # noqa: E402
+
+
+def scenario_of(report: dict, where: Path) -> Scenario:
+    """The scenario a report was played with, from its tables."""
+    tables = report["scenario"]["tables"]
+    flat = {f"{t}.{k}": v for t, vals in tables.items() if isinstance(vals, dict)
+            for k, v in vals.items()}
+    return with_overrides(Scenario(path=where, name=tables.get("name", "campaign")), flat,
+                          where=str(where))
+
+
+def check(run: Path, draws: int, seed: int) -> dict:
+    rep = json.loads((run / "report.json").read_text())
+    ident = json.loads((run / "stages" / "identification.json").read_text())["result"]
+    if ident["result"].get("model") == "elastic":
+        raise PlanecalError(f"{run}: an elastic fit; the bootstrap handles geometric ones only")
+    sc = scenario_of(rep, run / "report.json")
+    with tempfile.TemporaryDirectory() as tmp:
+        c = Campaign(sc, tmp, seed=rep["seed"], resume=True)
+        model, base = c.model_and_base(False)
+        noise = c.noise_models()[0]
+    q: dict[str, list] = {}
+    for side, row in ident["used"]:
+        rec = json.loads((run / "contacts" / f"{side}_{row:05d}.json").read_text())
+        q.setdefault(side, []).append(rec["q_encoders"])
+    postures = model.check_postures({s: np.array(v) for s, v in q.items()})
+    xb = np.load(run / "identification.npz")["xb"]
+    problem = IdentificationProblem(model, base, postures, noise,
+                                    sc.identification.weighting)
+    boot = bootstrap_nees(problem, xb, draws=draws, seed=seed)
+    return {"run": str(run), "nees_truth": rep["recovery"]["nees"],
+            "estimator": ident["result"].get("estimator"), **boot.to_json_dict()}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("runs", nargs="+", type=Path, help="finished campaign folders")
+    ap.add_argument("--draws", type=int, default=8, help="bootstrap redraws per campaign")
+    ap.add_argument("--seed", type=int, default=0, help="seed of the redraws' encoder noise")
+    ap.add_argument("--json", type=Path, help="also write the results here (a JSON list)")
+    a = ap.parse_args(argv)
+    if a.draws < 2:
+        ap.error(f"--draws must be at least 2; got {a.draws}")
+    print(machine_line())
+    print(f"{'run':<28}{'NEES vs truth':>14}{'bootstrap median / dof':>24}{'in band':>9}"
+          f"{'consistent':>12}")
+    out = []
+    for run in a.runs:
+        try:
+            r = check(run, a.draws, a.seed)
+        except (PlanecalError, FileNotFoundError, KeyError) as e:
+            print(f"{run}: {e}", file=sys.stderr)
+            return 2
+        out.append(r)
+        print(f"{run.name:<28}{r['nees_truth']:>14.0f}{r['median_over_dof']:>24.2f}"
+              f"{r['fraction_in_band']:>9.2f}{str(r['consistent']):>12}", flush=True)
+    if a.json:
+        a.json.write_text(json.dumps(out, indent=1) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
