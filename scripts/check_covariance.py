@@ -71,8 +71,8 @@ def main(argv=None) -> int:
     if a.draws < 2:
         ap.error(f"--draws must be at least 2; got {a.draws}")
     print(machine_line())
-    print(f"{'run':<28}{'NEES vs truth':>14}{'bootstrap median / dof':>24}{'in band':>9}"
-          f"{'consistent':>12}")
+    print(f"{'run':<28}{'NEES vs truth':>14}{'bootstrap median / dof':>24}"
+          f"{'beyond chi2 99 %':>18}{'consistent':>12}")
     out = []
     for run in a.runs:
         try:
@@ -82,7 +82,8 @@ def main(argv=None) -> int:
             return 2
         out.append(r)
         print(f"{run.name:<28}{r['nees_truth']:>14.0f}{r['median_over_dof']:>24.2f}"
-              f"{r['fraction_in_band']:>9.2f}{str(r['consistent']):>12}", flush=True)
+              f"{r['above_tail']:>12d} of {r['draws']:<3d}{str(r['consistent']):>12}",
+              flush=True)
     if a.json:
         a.json.write_text(json.dumps(out, indent=1) + "\n")
     return 0

@@ -57,6 +57,17 @@ def test_report_puts_the_predicted_accuracy_next_to_the_achieved_one(report):
         assert 0 < pred[f"{name}_over_achieved"]["prediction_z_mm"] < 10
 
 
+def test_the_covariance_check_reads_the_iroc_design_consistent(quick_campaign, report):
+    """The identification's bootstrap (no truth) finds the IROC design's covariance consistent,
+    as its NEES against the truth is (the quick runs of seeds 0-4 read 1.05-1.08 x dof), and the
+    report says so."""
+    check = report["identification"]["covariance_check"]
+    assert check["draws"] == len(check["nees"]) >= 6 and check["dof"] == report["recovery"]["dof"]
+    assert check["consistent"] and check["above_tail"] <= 1
+    assert 0.7 < check["median_over_dof"] < 1.4
+    assert "Covariance check without the truth" in (quick_campaign / "report.md").read_text()
+
+
 def test_experiment_counts_add_up(report):
     e = report["experiment"]
     assert e["attempted"] == e["succeeded"] + sum(e["failures"].values())

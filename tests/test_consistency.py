@@ -25,14 +25,14 @@ def test_a_strong_design_reads_consistent(bench):
     res = calib.solve(problem)
     boot = calib.bootstrap_nees(problem, res.xb, draws=8, seed=0)
     assert boot.dof == base.n_base == 58 and boot.converged.all()
-    assert boot.consistent and 0.7 < boot.median_over_dof < 1.4
+    assert boot.consistent and boot.above_tail <= 1 and 0.7 < boot.median_over_dof < 1.4
     assert boot.fraction_in_band >= 0.75
 
 
 def test_a_weak_design_is_flagged_and_its_failure_is_the_nonlinearity(random_seed9_contacts):
     """The random design of `default` seed 9 (its edge contact left out): at the campaign's
-    encoder noise the redraws read NEES several times the dof (its campaign read 1474 against
-    the truth); at a thousandth of that noise, where the model is linear over the estimate's
+    encoder noise several redraws read NEES far beyond the chi2 tail (its campaign read 1474
+    against the truth); at a thousandth of that noise, where the model is linear over the estimate's
     spread, the same design reads consistent."""
     model, base, noise, contacts = random_seed9_contacts
     good = [c for c in contacts if c["true_three_point"]]
@@ -42,11 +42,11 @@ def test_a_weak_design_is_flagged_and_its_failure_is_the_nonlinearity(random_see
     res = calib.solve(problem)
     assert res.converged
     weak = calib.bootstrap_nees(problem, res.xb, draws=6, seed=0)
-    assert not weak.consistent and weak.median_over_dof > 2
+    assert not weak.consistent and weak.above_tail >= 2 and weak.nees.max() > 10 * weak.dof
     faint = calib.NoiseModel(encoder_sigma_rad=1e-3 * noise.encoder_sigma_rad)
     small = calib.bootstrap_nees(calib.IdentificationProblem(model, base, problem.postures, faint,
                                                              "gls"), res.xb, draws=6, seed=0)
-    assert small.consistent
+    assert small.consistent and small.above_tail == 0
 
 
 def test_an_unknown_noise_is_refused(bench):

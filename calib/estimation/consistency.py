@@ -57,17 +57,27 @@ class BootstrapNees:
         return float(np.mean((self.nees >= lo) & (self.nees <= hi)))
 
     @property
+    def tail(self) -> float:
+        """The chi2 99 % quantile of one NEES."""
+        return float(stats.chi2.ppf(0.99, self.dof))
+
+    @property
+    def above_tail(self) -> int:
+        return int(np.sum(self.nees > self.tail))
+
+    @property
     def consistent(self) -> bool:
-        """The covariance describes the error: the redraws' median NEES is within the band of
-        a median of ``draws`` chi2 values (about 1 +- 0.35 dof for 8 draws of 114 dof; taken
-        generously as the band of one NEES)."""
-        lo, hi = self.band
-        return bool(lo <= np.median(self.nees) <= hi)
+        """The covariance describes the error: fewer than 2 redraws beyond the chi2 99 %
+        quantile (for a consistent estimator, 2 of 8 happen 0.3 % of the time). A weak design's
+        NEES is heavy-tailed, most redraws near the dof and some at 10-1000 times it (random
+        designs of `default`), so its median can read consistent where its tail does not."""
+        return self.above_tail < 2
 
     def to_json_dict(self) -> dict:
         return {"draws": int(self.nees.size), "dof": self.dof, "nees": self.nees.tolist(),
                 "median_over_dof": self.median_over_dof, "band": list(self.band),
-                "fraction_in_band": self.fraction_in_band, "consistent": self.consistent,
+                "fraction_in_band": self.fraction_in_band, "tail": self.tail,
+                "above_tail": self.above_tail, "consistent": self.consistent,
                 "converged": int(self.converged.sum())}
 
 

@@ -18,8 +18,10 @@ import numpy as np
 from planecal.calib import (
     ErrorSigmas,
     GeometricErrors,
+    IdentificationProblem,
     NoiseModel,
     analyse,
+    bootstrap_nees,
     build_model,
     write_urdf,
 )
@@ -27,6 +29,7 @@ from planecal.calib.estimation.roundtrip import truth_in_base
 from planecal.calib.model.elastic import build_elastic_model, stiffness_summary, write_compliance
 from planecal.campaign.experiment import largest_gain, next_ranked, play_planned, summarise
 from planecal.campaign.identification_stage import (
+    LM,
     compliance_test,
     identify_contacts,
     with_ankle_wrench,
@@ -55,6 +58,11 @@ from planecal.campaign.workdir import WorkDir, fingerprint
 from planecal.campaign.workers import Players, RobotSpec, check_workers
 from planecal.models import CHAIN_NAMES
 from planecal.scenario import Scenario
+
+COVARIANCE_CHECK_DRAWS = 6
+"""Redraws of the identification's covariance check (`Campaign.covariance_check`): about 1.5 s
+each for 54 contacts on the dev machine; enough to tell a design whose linearised covariance
+fails (median NEES 4-56 x dof on random designs) from a consistent one (0.94-1.06 x dof)."""
 
 Progress = Callable[[str, int | None], Callable[[str], None]]
 """progress(stage, total) -> tick(label): how the CLI shows bars; None: silent."""
@@ -225,7 +233,8 @@ class Campaign:
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
         result = {**res.to_json_dict(), "estimator": estimator,
-                  "model": "elastic" if res.compliance else "geometric"}
+                  "model": "elastic" if res.compliance else "geometric",
+                  "covariance_check": self.covariance_check(model, base, res, used, estimator)}
         self.work.path("compliance.json").unlink(missing_ok=True)
         if elastic:
             std = dict(zip(flex.base.names, flex.std))  # how far its compliances are from 0
@@ -247,6 +256,22 @@ class Campaign:
             recovery={"nees": res.nees(xb_true), "dof": res.base.n_base,
                       "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
                       "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
+
+    def covariance_check(self, model, base, res, used: list[dict], estimator: str
+                         ) -> dict | None:
+        """`planecal.calib.bootstrap_nees` of the estimate (what a real campaign can tell of its
+        covariance without the truth); None where it does not apply: an elastic fit, the MAP
+        fallback, an unknown encoder noise."""
+        noise = self.noise_models()[0]
+        if res.compliance or estimator != LM or not noise.is_known \
+                or noise.encoder_sigma_rad <= 0:
+            return None
+        postures = {s: np.array([c["q_encoders"] for c in used if c["side"] == s])
+                    for s in model.space.chains}
+        problem = IdentificationProblem(model, base, model.check_postures(postures), noise,
+                                        self.sc.identification.weighting)
+        return bootstrap_nees(problem, res.xb, draws=COVARIANCE_CHECK_DRAWS,
+                              seed=self.seed).to_json_dict()
 
     def model_and_base(self, elastic: bool) -> tuple:
         """The chain model (geometric or elastic) the identification fits, and its base

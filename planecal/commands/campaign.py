@@ -85,6 +85,12 @@ def _print_summary(rep: dict, out: Path) -> None:
         cells = "".join(f"{d[k]:>{w}.3f}" if d.get(k) is not None else f"{'-':>{w}}"
                         for k, w in (("z_mm", 10), ("roll_deg", 12), ("pitch_deg", 13)))
         print(f"  {label:<22}{cells}")
+    check = rep["identification"].get("covariance_check")
+    if check:
+        print(f"  covariance check (bootstrap, no truth): {check['above_tail']} of "
+              f"{check['draws']} redraws beyond the chi2 99 % NEES, median NEES / dof "
+              f"{check['median_over_dof']:.2f}: "
+              + ("consistent" if check["consistent"] else "NOT consistent (a weak design)"))
     rec = rep["recovery"]
     print(f"  recovery: NEES {rec['nees']:.1f} for {rec['dof']} degrees of freedom; "
           f"total {rep['timings_s']['total']:.0f} s on {rep['run']['workers']} worker(s)")

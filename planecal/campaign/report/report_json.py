@@ -82,6 +82,7 @@ def build_report(c: Campaign) -> dict:
                                      "condition_number", "chi2_per_dof")},
             "estimator": ident.get("estimator", "levenberg_marquardt"),
             "model": ident.get("model", "geometric"),
+            "covariance_check": ident.get("covariance_check"),
             **{k: ident[k] for k in ("compliance", "compliance_test") if k in ident},
         },
         "validation": validation,

@@ -147,6 +147,7 @@ def identification_section(folder: Path, r: dict) -> list[str]:
             f"{num(i.get('chi2_per_dof'))}. Residual RMS on the calibration contacts (paper, "
             f"real TALOS: z 9.19 -> 2.88 mm):", ""]
     out += table(["chain", "model", "contacts [-]"] + [h for _, h in ZRP], rows)
+    out += covariance_check_lines(i.get("covariance_check"))
     comp = i.get("compliance") or {}
     if comp:
         out += ["Elastic model: hip compliances identified with the geometry from the ankle "
@@ -177,6 +178,23 @@ def identification_section(folder: Path, r: dict) -> list[str]:
         out += ["No contact was rejected as an outlier.", ""]
     return (out + image(folder, "figures/residuals.png", "residuals before and after")
             + image(folder, "figures/lm_cost.png", "Levenberg-Marquardt cost"))
+
+
+def covariance_check_lines(check: dict | None) -> list[str]:
+    """What the bootstrap (`planecal.calib.bootstrap_nees`) says of the estimate's covariance."""
+    if not check:
+        return ["Covariance check: not run (an elastic fit, the MAP fallback or an unknown "
+                "encoder noise).", ""]
+    verdict = ("consistent: the standard deviations above describe the errors" if
+               check["consistent"] else
+               "**not consistent**: the covariance, linearised at the estimate, understates "
+               "the errors (a weak design); trust the validation, not the standard deviations")
+    above = check.get("above_tail")
+    return [f"Covariance check without the truth (parametric bootstrap: {check['draws']} "
+            "redraws of the used postures around the estimate, encoder noise, LM again): median "
+            f"NEES / dof {num(check['median_over_dof'])} ({check['dof']} dof); "
+            f"{num(above)} of {check['draws']} redraws beyond the chi2 99 % quantile "
+            f"{num(check.get('tail'))} (2 or more: not consistent), {verdict}.", ""]
 
 
 VALIDATION_ROWS = (("nominal", "nominal"), ("calibrated", "calibrated"),
