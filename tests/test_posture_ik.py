@@ -120,8 +120,8 @@ def test_ranged_yaw_keeps_the_contact_frame_inside_the_range():
 
 def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_left):
     """A target 2.4 m in front of the feet is never met: IPOPT reports it infeasible (or runs out
-    of iterations, or ends on a reversed hand); with no iteration limit, the wall-time budget is
-    what ends each solve."""
+    of iterations, or ends on a reversed hand); with no iteration limit, the CPU-time budget is
+    what ends each solve (CPU, not wall time: a loaded machine must not reject more)."""
     far = np.array([1.8, 0.0])  # plane frame: 2.42 m ahead of the robot
     rng = np.random.default_rng(0)
     for _ in range(3):
@@ -132,7 +132,7 @@ def test_an_unreachable_target_fails_and_the_time_budget_stops_a_long_solve(ik_l
     budget = PostureIK("left", BENCH, IKSettings(max_iterations=10**6, time_budget_s=0.005))
     for _ in range(3):
         sol = budget.solve(far, budget.random_draw(rng))
-        assert sol.status == "Maximum_WallTime_Exceeded" and sol.residual > 1e-3
+        assert sol.status == "Maximum_CpuTime_Exceeded" and sol.residual > 1e-3
 
 
 def test_compiled_solver_gives_the_same_iterates_as_the_sx_virtual_machine(ik_left, monkeypatch):
