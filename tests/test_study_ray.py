@@ -137,6 +137,7 @@ def test_local_study_rows_equal_standalone_campaigns(local_study, campaign_study
         assert r["status"] == "ok" and r["experiment.encoder_sigma_deg"] == SIGMA
         # a campaign may fall short of k per chain (its attempts are capped): not the engine's
         assert 0 < r["contacts_succeeded"] <= r["contacts_attempted"] and r["dof"] == 114
+        assert isinstance(r["covariance_consistent"], bool)  # the campaign's bootstrap ran
         run = local_study / "runs" / run_id
         assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
     assert rows[list(rows)[0]] != rows[list(rows)[1]]  # two seeds, two answers

@@ -21,6 +21,14 @@ def nees_band(dof: int) -> tuple[float, float]:
     return float(stats.chi2.ppf(a, dof)), float(stats.chi2.ppf(1 - a, dof))
 
 
+def _consistent(rows: list[dict]) -> str:
+    """k/n: runs whose covariance check (bootstrap, no truth) reads consistent, of those with
+    one."""
+    judged = [r["covariance_consistent"] for r in rows
+              if r.get("covariance_consistent") is not None]
+    return f"{sum(judged)}/{len(judged)}" if judged else num(None)
+
+
 def nees_inside(rows: list[dict]) -> tuple[int, int]:
     """(runs whose NEES is inside its chi2 95 % band, runs with a NEES)."""
     judged = [r for r in rows if r.get("nees") is not None and r.get("dof")]
@@ -108,15 +116,15 @@ def write_study_report(out: Path, study: Study, rows: list[dict]) -> Path:
            + ("" if campaign else " Round trips: validation z is the held-out RMS of z; there "
               "is no true-model floor (exact contacts)."), ""]
     head = ["cell", "runs", "calibrated / floor", "nominal / calibrated", "calibrated z [mm]",
-            "NEES", "NEES in band", "success [%]", "time [s]"]
+            "NEES", "NEES in band", "covariance consistent", "success [%]", "time [s]"]
     body = []
     for label, g, rt, gn, nz, sc, tm in zip(labels, groups, ratio, gain, nees, success or
                                            [np.array([])] * len(groups), seconds):
         i, n = nees_inside(g)
         body.append([label, len(g), _spread(rt), _spread(gn),
                      _spread(_values(g, lambda r: r["validation_calibrated_z_mm"])),
-                     _spread(nz), f"{i}/{n}", _spread(sc) if campaign else num(None),
-                     _spread(tm)])
+                     _spread(nz), f"{i}/{n}", _consistent(g),
+                     _spread(sc) if campaign else num(None), _spread(tm)])
     md += table(head, body)
     md += ["## Figures", "",
            *image(out, "figures/ratios.png", "calibrated / floor and nominal / calibrated"),

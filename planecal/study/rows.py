@@ -10,7 +10,8 @@ from planecal.atomic import atomic_write_text
 
 COLUMNS = ("run_id", "seed", "status", "contacts_attempted", "contacts_succeeded", "k_left",
            "k_right", "validation_nominal_z_mm", "validation_calibrated_z_mm",
-           "validation_floor_z_mm", "z_over_truth_floor", "nees", "dof", "total_s")
+           "validation_floor_z_mm", "z_over_truth_floor", "nees", "dof",
+           "covariance_consistent", "total_s")
 """The fixed columns; the grid keys follow, then ``error`` (empty for a run that finished)."""
 
 STATUSES = ("ok", "error", "lost")
@@ -44,10 +45,17 @@ def row_from_report(run_id: str, report: dict, grid_keys) -> dict:
            "validation_nominal_z_mm": nominal, "validation_calibrated_z_mm": calibrated,
            "validation_floor_z_mm": floor, "z_over_truth_floor": ratio,
            "nees": report["recovery"]["nees"], "dof": report["recovery"]["dof"],
+           "covariance_consistent": (get_check(report) or {}).get("consistent"),
            "total_s": report["timings_s"]["total"]}
     row.update({k: setting(report, k) for k in grid_keys})
     row["error"] = ""
     return row
+
+
+def get_check(report: dict) -> dict | None:
+    """The campaign's covariance check without the truth (`planecal.calib.bootstrap_nees`);
+    None for a round trip, an older report or where it does not apply."""
+    return (report.get("identification") or {}).get("covariance_check")
 
 
 def failed_row(run_id: str, seed: int, status: str, error: str, overrides: dict) -> dict:
