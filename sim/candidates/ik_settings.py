@@ -27,7 +27,7 @@ class IKSettings:
             median, 32 at p90; beyond 40 the rare late convergers cost more than they give).
         time_budget_s: IPOPT CPU-time limit per solve [s] (process CPU, not wall time: with
             the wall-time limit, a quick pool built beside other work, at nice 19, lost 162 of
-            402 attempts to it and 20 of its 120 candidates, where a quiet machine loses none,
+            402 attempts to it and 40 of its 120 candidates, where a quiet machine loses none,
             and the cache kept that smaller pool under the same key).
         constraint_tolerance: IPOPT constraint-violation tolerance [m, rad].
         max_torque_ratio: bound on the touching arm's gravity torques over their effort limits
