@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.linalg import block_diag
 
 from planecal.calib.estimation.lm import LMResult, levenberg_marquardt
 from planecal.calib.estimation.prior import GaussianPrior
@@ -319,10 +320,7 @@ def studentized_d2(problem: IdentificationProblem, xb: np.ndarray) -> np.ndarray
     G = np.einsum("mji,mjk->mik", W, J.reshape(m, 3, -1)).reshape(-1, base.n_base)  # W^T J
     H = Rb.reshape(-1, base.n_base) @ np.linalg.solve(A, G.T)
     M = np.eye(3 * m) - H
-    Sd = np.zeros((3 * m, 3 * m))
-    for i in range(m):
-        Sd[3 * i:3 * i + 3, 3 * i:3 * i + 3] = S[i]
-    C = (M @ Sd @ M.T).reshape(m, 3, m, 3)[np.arange(m), :, np.arange(m), :]
+    C = (M @ block_diag(*S) @ M.T).reshape(m, 3, m, 3)[np.arange(m), :, np.arange(m), :]
     d2 = np.empty(m)
     for i in range(m):
         L = np.linalg.cholesky(S[i])
