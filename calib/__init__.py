@@ -18,7 +18,7 @@ from planecal.calib.design.information import (
 )
 from planecal.calib.design.iroc import IrocSelection, iroc, o1_along
 from planecal.calib.design.pool import ChainPostures, Pool, load_pool, save_pool
-from planecal.calib.estimation.consistency import BootstrapNees, bootstrap_nees
+from planecal.calib.estimation.consistency import BootstrapNees, bootstrap_nees, nees_band
 from planecal.calib.estimation.estimators import Method, estimate
 from planecal.calib.estimation.identify import (
     CalibrationResult,
@@ -103,6 +103,7 @@ __all__ = [
     "read_chain_postures",
     "read_joint_log",
     "residual_stats",
+    "nees_band",
     "save_pool",
     "select_by_cv",
     "solve",

@@ -27,6 +27,13 @@ from planecal.calib.model.synthetic import encoder_readings, project_onto_contac
 from planecal.errors import PlanecalError
 
 
+def nees_band(dof: int, level: float = 0.95) -> tuple[float, float]:
+    """Two-sided ``level`` interval of a chi2 with ``dof`` degrees of freedom: where the NEES of
+    a consistent estimator falls with probability ``level``."""
+    return (float(stats.chi2.ppf((1 - level) / 2, dof)),
+            float(stats.chi2.ppf((1 + level) / 2, dof)))
+
+
 @dataclass(frozen=True)
 class BootstrapNees:
     """NEES of ``draws`` redraws of a design around its estimate.
@@ -45,7 +52,7 @@ class BootstrapNees:
     @property
     def band(self) -> tuple[float, float]:
         """The chi2 95 % band of one NEES."""
-        return (float(stats.chi2.ppf(0.025, self.dof)), float(stats.chi2.ppf(0.975, self.dof)))
+        return nees_band(self.dof)
 
     @property
     def median_over_dof(self) -> float:

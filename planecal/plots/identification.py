@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.ticker import NullLocator
 from scipy import stats
 
+from planecal.calib.estimation.consistency import nees_band
 from planecal.plots.figure_file import figure_legend, plt, save_figure
 
 COMPONENT_LABELS = ("z [mm]", "roll [deg]", "pitch [deg]")
@@ -147,12 +148,6 @@ def parameter_errors_figure(path: str | Path, names: list[str], xb: np.ndarray,
     ax.set_ylim(-lim, lim)
     ah.set_ylim(-lim, lim)
     return save_figure(fig, path, {"names": np.asarray(names), "normalised_error": e})
-
-
-def nees_band(dof: int, level: float = 0.95) -> tuple[float, float]:
-    """Two-sided ``level`` interval of a chi2 with ``dof`` degrees of freedom."""
-    return (float(stats.chi2.ppf((1 - level) / 2, dof)),
-            float(stats.chi2.ppf((1 + level) / 2, dof)))
 
 
 def cost_figure(path: str | Path, cost_history: np.ndarray) -> Path:

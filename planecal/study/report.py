@@ -5,20 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from scipy import stats
 
 from planecal.atomic import atomic_write_text
+from planecal.calib.estimation.consistency import nees_band
 from planecal.campaign.report.markdown import image, num, pct, plural, table
 from planecal.study.spec import Study
 
 NEES_BAND = 0.95
 """Central probability of the chi2 band the NEES is judged against."""
-
-
-def nees_band(dof: int) -> tuple[float, float]:
-    """The central 95 % interval of a chi2 with ``dof`` degrees of freedom."""
-    a = (1 - NEES_BAND) / 2
-    return float(stats.chi2.ppf(a, dof)), float(stats.chi2.ppf(1 - a, dof))
 
 
 def _consistent(rows: list[dict]) -> str:
@@ -32,7 +26,8 @@ def _consistent(rows: list[dict]) -> str:
 def nees_inside(rows: list[dict]) -> tuple[int, int]:
     """(runs whose NEES is inside its chi2 95 % band, runs with a NEES)."""
     judged = [r for r in rows if r.get("nees") is not None and r.get("dof")]
-    inside = sum(lo <= r["nees"] <= hi for r in judged for lo, hi in [nees_band(r["dof"])])
+    inside = sum(lo <= r["nees"] <= hi
+                 for r in judged for lo, hi in [nees_band(r["dof"], NEES_BAND)])
     return inside, len(judged)
 
 
@@ -92,7 +87,7 @@ def write_study_report(out: Path, study: Study, rows: list[dict]) -> Path:
         ratio_figure(fig_dir / "ratios.png", labels, ratio, gain)
         dofs = sorted({int(r["dof"]) for r in ok if r.get("dof")})
         nees_figure(fig_dir / "nees.png", labels, nees, dof,
-                    {d: nees_band(d) for d in dofs}, inside / judged if judged else 0.0)
+                    {d: nees_band(d, NEES_BAND) for d in dofs}, inside / judged if judged else 0.0)
         success_time_figure(fig_dir / "success_time.png", labels, success, seconds)
 
     n_err = sum(r["status"] == "error" for r in rows)
