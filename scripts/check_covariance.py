@@ -23,7 +23,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from _machine import machine_line  # noqa: E402
 
-from planecal.calib import IdentificationProblem, bootstrap_nees  # noqa: E402
 from planecal.campaign.run import Campaign  # noqa: E402
 from planecal.errors import PlanecalError  # noqa: E402
 from planecal.scenario import Scenario, with_overrides  # noqa: E402
@@ -44,19 +43,13 @@ def check(run: Path, draws: int, seed: int) -> dict:
     if ident["result"].get("model") == "elastic":
         raise PlanecalError(f"{run}: an elastic fit; the bootstrap handles geometric ones only")
     sc = scenario_of(rep, run / "report.json")
+    used = [json.loads((run / "contacts" / f"{side}_{row:05d}.json").read_text())
+            for side, row in ident["used"]]
+    xb = np.load(run / "identification.npz")["xb"]
     with tempfile.TemporaryDirectory() as tmp:
         c = Campaign(sc, tmp, seed=rep["seed"], resume=True)
         model, base = c.model_and_base(False)
-        noise = c.noise_models()[0]
-    q: dict[str, list] = {}
-    for side, row in ident["used"]:
-        rec = json.loads((run / "contacts" / f"{side}_{row:05d}.json").read_text())
-        q.setdefault(side, []).append(rec["q_encoders"])
-    postures = model.check_postures({s: np.array(v) for s, v in q.items()})
-    xb = np.load(run / "identification.npz")["xb"]
-    problem = IdentificationProblem(model, base, postures, noise,
-                                    sc.identification.weighting)
-    boot = bootstrap_nees(problem, xb, draws=draws, seed=seed)
+        boot = c.covariance_check(model, base, xb, used, draws=draws, seed=seed)
     return {"run": str(run), "nees_truth": rep["recovery"]["nees"],
             "estimator": ident["result"].get("estimator"), **boot.to_json_dict()}
 

@@ -90,7 +90,7 @@ def identify_contacts(model: PlaneContactModel, base: BaseParameters,
     rejected: list[dict] = []
     max_rej = int(max_rejected_fraction * len(used))
     while True:
-        postures = _postures(model, used)
+        postures = postures_of(model, used)
         res, estimator = estimate(model, base, postures, noise, weighting)
         d2 = residual_d2(model, res, postures, noise, weighting, estimator)
         threshold = _CHI2_TAIL_3 * max(1.0, float(np.median(d2)) / _CHI2_MEDIAN_3)
@@ -111,7 +111,7 @@ def identify_contacts(model: PlaneContactModel, base: BaseParameters,
 
 def _identifiable(model: PlaneContactModel, res: CalibrationResult, contacts: list[dict]) -> bool:
     """Whether ``contacts`` still identify every base parameter (at the current estimate)."""
-    st = model.evaluate(_postures(model, contacts), res.base.to_full(res.xb))
+    st = model.evaluate(postures_of(model, contacts), res.base.to_full(res.xb))
     return not rank_deficiency(res.base.regressor(st.J_x))
 
 
@@ -138,6 +138,7 @@ def with_ankle_wrench(contact: dict) -> dict:
     return {**contact, "q_encoders": [*contact["q_encoders"], *w]}
 
 
-def _postures(model: PlaneContactModel, contacts: list[dict]) -> dict[str, np.ndarray]:
+def postures_of(model: PlaneContactModel, contacts: list[dict]) -> dict[str, np.ndarray]:
+    """The recorded chain postures of ``contacts``, per chain of ``model`` that has any."""
     return {s: np.array([c["q_encoders"] for c in contacts if c["side"] == s])
             for s in model.space.chains if any(c["side"] == s for c in contacts)}

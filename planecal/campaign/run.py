@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from planecal.calib import (
+    BootstrapNees,
     ErrorSigmas,
     GeometricErrors,
     IdentificationProblem,
@@ -32,6 +33,7 @@ from planecal.campaign.identification_stage import (
     LM,
     compliance_test,
     identify_contacts,
+    postures_of,
     with_ankle_wrench,
 )
 from planecal.campaign.selection_stage import select_chain
@@ -232,9 +234,13 @@ class Campaign:
         self.work.write_npz("identification.npz", {
             "xb": res.xb, "xb_true": xb_true, "std": res.std, "covariance": res.covariance,
             "base_names": np.array(res.base.names), "cost_history": np.array(res.cost_history)})
+        noise = self.noise_models()[0]
+        checkable = (not res.compliance and estimator == LM and noise.is_known
+                     and noise.encoder_sigma_rad > 0)
         result = {**res.to_json_dict(), "estimator": estimator,
                   "model": "elastic" if res.compliance else "geometric",
-                  "covariance_check": self.covariance_check(model, base, res, used, estimator)}
+                  "covariance_check": (self.covariance_check(model, base, res.xb, used)
+                                       .to_json_dict() if checkable else None)}
         self.work.path("compliance.json").unlink(missing_ok=True)
         if elastic:
             std = dict(zip(flex.base.names, flex.std))  # how far its compliances are from 0
@@ -257,21 +263,17 @@ class Campaign:
                       "max_abs_error_over_std": float(np.max(np.abs(err) / res.std)),
                       "rms_error_over_std": float(np.sqrt(np.mean((err / res.std) ** 2)))})
 
-    def covariance_check(self, model, base, res, used: list[dict], estimator: str
-                         ) -> dict | None:
-        """`planecal.calib.bootstrap_nees` of the estimate (what a real campaign can tell of its
-        covariance without the truth); None where it does not apply: an elastic fit, the MAP
-        fallback, an unknown encoder noise."""
-        noise = self.noise_models()[0]
-        if res.compliance or estimator != LM or not noise.is_known \
-                or noise.encoder_sigma_rad <= 0:
-            return None
-        postures = {s: np.array([c["q_encoders"] for c in used if c["side"] == s])
-                    for s in model.space.chains}
-        problem = IdentificationProblem(model, base, model.check_postures(postures), noise,
-                                        self.sc.identification.weighting)
-        return bootstrap_nees(problem, res.xb, draws=COVARIANCE_CHECK_DRAWS,
-                              seed=self.seed).to_json_dict()
+    def covariance_check(self, model, base, xb: np.ndarray, used: list[dict],
+                         draws: int = COVARIANCE_CHECK_DRAWS, seed: int | None = None
+                         ) -> BootstrapNees:
+        """`planecal.calib.bootstrap_nees` of the estimate ``xb`` of a geometric ``model`` fitted
+        to the contacts ``used`` (what a real campaign can tell of its covariance without the
+        truth); the identification stage runs it on an LM estimate with a known encoder noise."""
+        problem = IdentificationProblem(model, base,
+                                        model.check_postures(postures_of(model, used)),
+                                        self.noise_models()[0], self.sc.identification.weighting)
+        return bootstrap_nees(problem, xb, draws=draws,
+                              seed=self.seed if seed is None else seed)
 
     def model_and_base(self, elastic: bool) -> tuple:
         """The chain model (geometric or elastic) the identification fits, and its base
