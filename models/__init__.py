@@ -4,7 +4,14 @@ geometric error model (`parameters`, `geometric_errors`, `lie`, `tree`, `urdf`).
 The bottom layer: may import only the basics (`planecal.core.errors`, `planecal.core.atomic`).
 """
 
-from planecal.models.bench import Bench, Gripper, Table, standing_foot_placements
+from planecal.models.bench import (
+    TABLE_PLANE,
+    Bench,
+    BenchPlane,
+    Gripper,
+    Table,
+    standing_foot_placements,
+)
 from planecal.models.chains import CHAIN_NAMES, Chain, get_chain
 from planecal.models.talos import (
     IDLE_ELBOW_RAD,
@@ -25,8 +32,10 @@ __all__ = [
     "IDLE_ELBOW_RAD",
     "PACKAGE_ROOT",
     "SRDF_PATH",
+    "TABLE_PLANE",
     "URDF_PATH",
     "Bench",
+    "BenchPlane",
     "Chain",
     "Gripper",
     "Table",

@@ -10,6 +10,7 @@ logs), so a true contact is: contact frame = plane frame up to a yaw and an in-p
 from __future__ import annotations
 
 import functools
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,7 +18,14 @@ import pinocchio as pin
 
 from planecal.core.errors import PlanecalError
 from planecal.models.chains import get_chain
+from planecal.models.lie import rpy_to_matrix
 from planecal.models.talos import half_sitting, half_sitting_base_pose, load_pinocchio_model
+
+TABLE_PLANE = "table"
+"""Name of the table's plane: always the first plane of a bench, its parameters
+``<side>_plane.z|roll|pitch``."""
+PLANE_NAME = re.compile(r"[a-z][a-z0-9_]{0,31}")
+"""What a further plane's name may be: a lower-case identifier of at most 32 characters."""
 
 
 @dataclass(frozen=True)
@@ -93,6 +101,68 @@ class Table:
 
 
 @dataclass(frozen=True)
+class BenchPlane:
+    """A flat board of the bench beside the table: a wall, a tilted panel, a corner's face.
+
+    Its plane frame sits at the centre of the contact face, z along the face's outward normal
+    (towards the robot, away from the board), x and y along its edges. A contact on it is the
+    contact frame on that frame, as on the table.
+
+    Attributes:
+        name: its name (`PLANE_NAME`, not "table"): its parameters are
+            ``<side>_plane_<name>.z|roll|pitch``.
+        center_m: centre of the contact face in the world [m].
+        rpy_deg: orientation of the plane frame in the world, URDF roll, pitch, yaw [deg]
+            (0, 0, 0: facing up like the table; (90, 0, 0): a vertical board facing -y).
+        size_m: extent of the face along the plane frame's x and y [m].
+        thickness_m: board thickness behind the face [m].
+    """
+
+    name: str
+    center_m: tuple[float, float, float]
+    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    size_m: tuple[float, float] = (0.5, 0.5)
+    thickness_m: float = 0.02
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not PLANE_NAME.fullmatch(self.name):
+            raise PlanecalError(
+                f"plane name {self.name!r} must be a lower-case identifier (a-z, 0-9, _; "
+                "at most 32 characters, starting with a letter)"
+            )
+        if self.name == TABLE_PLANE:
+            raise PlanecalError(
+                f"plane name {TABLE_PLANE!r} is the table's ([bench] table_* keys); "
+                "name a further plane otherwise"
+            )
+        values = (*self.center_m, *self.rpy_deg, *self.size_m, self.thickness_m)
+        if len(self.center_m) != 3 or len(self.rpy_deg) != 3 or len(self.size_m) != 2:
+            raise PlanecalError(
+                f"plane {self.name!r} needs center_m (3 values), rpy_deg (3) and size_m (2)"
+            )
+        if not all(np.isfinite(v) for v in values):
+            raise PlanecalError(f"plane {self.name!r} has a non-finite pose or size")
+        if min(self.size_m) <= 0 or self.thickness_m <= 0:
+            raise PlanecalError(f"plane {self.name!r} sizes and thickness must be > 0")
+        base = np.asarray(half_sitting_base_pose()[:3], dtype=float)
+        T = self.plane_in_world()
+        ahead_m = float(T[:3, 2] @ (base - T[:3, 3]))
+        if ahead_m <= 0:
+            raise PlanecalError(
+                f"plane {self.name!r} faces away from the robot: its normal (rpy_deg "
+                f"{list(self.rpy_deg)}) must point to the robot's base, which lies "
+                f"{-ahead_m:.3f} m behind its face"
+            )
+
+    def plane_in_world(self) -> np.ndarray:
+        """4x4 nominal plane frame (on the contact face, z out of it) in the world."""
+        T = np.eye(4)
+        T[:3, :3] = rpy_to_matrix(np.deg2rad(self.rpy_deg))
+        T[:3, 3] = self.center_m
+        return T
+
+
+@dataclass(frozen=True)
 class Bench:
     """Table, gripper and standing feet: the nominal geometry every stage agrees on."""
 
@@ -123,11 +193,16 @@ class Bench:
 
     def plane_in_foot(self, side: str) -> np.ndarray:
         """4x4 nominal table-plane frame in the chain's foot frame."""
+        return self.in_foot(side, self.table.plane_in_world())
+
+    def in_foot(self, side: str, T_world: np.ndarray) -> np.ndarray:
+        """4x4 pose in the chain's foot frame of a frame ``T_world`` given in the world (a
+        further plane's, `BenchPlane.plane_in_world`)."""
         F = self.foot_in_world(side)
         Finv = np.eye(4)
         Finv[:3, :3] = F[:3, :3].T
         Finv[:3, 3] = -F[:3, :3].T @ F[:3, 3]
-        return Finv @ self.table.plane_in_world()
+        return Finv @ T_world
 
     def contact_in_tool(self, side: str) -> np.ndarray:
         """4x4 nominal contact frame in ``wrist_<side>_ft_tool_link`` (same gripper both sides)."""

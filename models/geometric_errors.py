@@ -23,6 +23,7 @@ from planecal.models.parameters import (
     PLANE_COMPONENTS,
     ParameterSpace,
     chain_parameter_names,
+    is_further_plane_prefix,
     unit_of,
 )
 
@@ -57,7 +58,7 @@ class ErrorSigmas:
         prefix, comp = name.rsplit(".", 1)
         if prefix.endswith("_contact"):
             s = self.contact_z_m if comp == "z" else self.contact_tilt_rad
-        elif prefix.endswith("_plane"):
+        elif prefix.endswith("_plane") or is_further_plane_prefix(prefix):
             s = self.plane_z_m if comp == "z" else self.plane_tilt_rad
         else:
             s = self.translation_m if comp in ("px", "py", "pz") else self.rotation_rad
@@ -76,7 +77,7 @@ class GeometricErrors:
     def __post_init__(self):
         clean = {}
         for k, v in dict(self.values).items():
-            if k not in _NAME_SET:
+            if k not in _NAME_SET and not _further_plane_name(k):
                 raise InvalidName("parameter", k, ALL_NAMES)
             v = float(v)
             if not np.isfinite(v):
@@ -107,11 +108,15 @@ class GeometricErrors:
         sigmas: ErrorSigmas | None = None,
         chains: Sequence[str] = CHAIN_NAMES,
         shared_table: bool = True,
+        planes: Sequence[str] = (),
     ) -> GeometricErrors:
         """Seeded Gaussian draw of every parameter of ``chains``, clipped at ``clip_sigmas``.
 
         With ``shared_table`` the plane errors of all chains are one draw: there is one physical
         table, and each chain's nominal plane frame is the same table frame seen from its foot.
+        ``planes``: further planes of the bench (`planecal.models.BenchPlane` names); each one's
+        z, roll and pitch are drawn after everything else (the table's draws stay the same), once
+        for all chains, as the table's.
         """
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         sigmas = sigmas or ErrorSigmas()
@@ -129,13 +134,21 @@ class GeometricErrors:
             for side in chains[1:]:
                 for c in PLANE_COMPONENTS:
                     vals[f"{side}_plane.{c}"] = vals[f"{first}_plane.{c}"]
+        for plane in planes:
+            for c in PLANE_COMPONENTS:
+                s = sigmas.sigma(f"{chains[0]}_plane_{plane}.{c}")
+                v = float(
+                    np.clip(rng.normal(0.0, s), -sigmas.clip_sigmas * s, sigmas.clip_sigmas * s)
+                )
+                for side in chains:
+                    vals[f"{side}_plane_{plane}.{c}"] = v if s > 0 else 0.0
         return cls(vals)
 
     # ---- access --------------------------------------------------------------------------
 
     def get(self, name: str) -> float:
         """Error of parameter ``name`` [m or rad] (0 where not set)."""
-        if name not in _NAME_SET:
+        if name not in _NAME_SET and not _further_plane_name(name):
             raise InvalidName("parameter", name, ALL_NAMES)
         return self.values.get(name, 0.0)
 
@@ -194,3 +207,9 @@ class GeometricErrors:
 
 
 _NAME_SET = frozenset(ALL_NAMES)
+
+
+def _further_plane_name(name: str) -> bool:
+    """``<side>_plane_<name>.z|roll|pitch``: a further plane's parameter (any plane name)."""
+    prefix, _, comp = name.rpartition(".")
+    return comp in PLANE_COMPONENTS and is_further_plane_prefix(prefix)

@@ -4,11 +4,14 @@ Per chain: 6 per placement (``<urdf_joint>.px|py|pz|phix|phiy|phiz``) on the 17 
 `planecal.models.Chain.placements`, then 6 plane parameters: ``<side>_contact.z|roll|pitch``
 (contact
 frame in the flange) and ``<side>_plane.z|roll|pitch`` (table plane in the foot frame). That is
-the paper's (N_J + 2) x 6 + 6 = 108. Two chains share the 12 torso placement parameters.
+the paper's (N_J + 2) x 6 + 6 = 108. Two chains share the 12 torso placement parameters. A bench
+with further planes (`planecal.models.BenchPlane`) gives each chain three more per plane,
+``<side>_plane_<name>.z|roll|pitch`` (that plane in the foot frame), after the 108.
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -43,9 +46,33 @@ def chain_parameter_names(side: str) -> tuple[str, ...]:
     return tuple(names)
 
 
+def plane_prefix(side: str, plane: str) -> str:
+    """Parameter prefix of plane ``plane`` in chain ``side``'s foot frame: ``<side>_plane`` for
+    the table, ``<side>_plane_<name>`` for a further plane."""
+    chain = get_chain(side)
+    return chain.plane_prefix if plane == "table" else f"{chain.plane_prefix}_{plane}"
+
+
+def plane_parameter_names(side: str, planes: Sequence[str]) -> tuple[str, ...]:
+    """The 3 parameter names of each further plane (not the table) of chain ``side``, in order:
+    the names a chain has after its 108 on a bench of several planes."""
+    return tuple(
+        f"{plane_prefix(side, p)}.{c}" for p in planes if p != "table" for c in PLANE_COMPONENTS
+    )
+
+
+_FURTHER_PLANE = re.compile(r"(left|right)_plane_[a-z][a-z0-9_]*")
+
+
+def is_further_plane_prefix(prefix: str) -> bool:
+    """True for ``<side>_plane_<name>``: a plane of the bench other than the table."""
+    return _FURTHER_PLANE.fullmatch(prefix) is not None
+
+
 def is_plane_parameter(name: str) -> bool:
-    """True for the contact-frame and table-plane parameters (not joint placements)."""
-    return name.split(".")[0].endswith(("_contact", "_plane"))
+    """True for the contact-frame and plane parameters (not joint placements)."""
+    prefix = name.split(".")[0]
+    return prefix.endswith(("_contact", "_plane")) or is_further_plane_prefix(prefix)
 
 
 def unit_of(name: str) -> str:

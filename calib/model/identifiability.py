@@ -15,7 +15,12 @@ from typing import Literal
 import numpy as np
 import scipy.linalg as sl
 
-from planecal.calib.model.plane_contact import PlaneContactModel, Postures, build_model
+from planecal.calib.model.plane_contact import (
+    PlaneContactModel,
+    PlaneLabels,
+    Postures,
+    build_model,
+)
 from planecal.calib.model.synthetic import contact_postures
 from planecal.core.errors import PlanecalError
 from planecal.models import Bench, joint_limits
@@ -190,6 +195,30 @@ def random_contact_postures(
     }
 
 
+def random_plane_contacts(
+    model: PlaneContactModel, n_per_plane: int = DEFAULT_RANDOM_POSTURES, seed: int = 0
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """`random_contact_postures` on every plane of the model: ``n_per_plane`` per chain and
+    plane, with the plane each touches.
+
+    The table's are `random_contact_postures`'s (the same draws); plane ``k`` of
+    `PlaneContactModel.plane_names` draws from its own stream, ``default_rng([seed, k])``, so a
+    model with one more plane has the same postures plus the new plane's.
+
+    Returns:
+        (postures, planes): side -> (N, 15) joint angles [rad], side -> (N,) plane indices.
+    """
+    postures = random_contact_postures(model, n_per_plane, seed)
+    planes = {s: np.zeros(len(Q), dtype=int) for s, Q in postures.items()}
+    for k in range(1, len(model.plane_names)):
+        rng = np.random.default_rng([seed, k])
+        for side, cm in model.chains.items():
+            Q = contact_postures(cm, np.zeros(cm.ntheta), n_per_plane, rng, plane=k)
+            postures[side] = np.vstack([postures[side], Q])
+            planes[side] = np.concatenate([planes[side], np.full(len(Q), k)])
+    return postures, planes
+
+
 def random_postures(
     model: PlaneContactModel, n_per_chain: int = DEFAULT_RANDOM_POSTURES, seed: int = 0
 ) -> dict[str, np.ndarray]:
@@ -210,15 +239,18 @@ def analyse(
     n_per_chain: int = DEFAULT_RANDOM_POSTURES,
     seed: int = 0,
     joints_only: bool = False,
+    planes: PlaneLabels | None = None,
 ) -> BaseParameters:
     """Base parameters of ``model`` over given postures or random in-limit contact postures.
 
     With ``joints_only`` only the 15 revolute-joint placements of each chain are analysed (no
     foot frame, flange or plane parameters): the set the paper's counts (57 / 110) refer to.
+    ``planes``: the plane of each given posture (default: the table); without postures, a model
+    of several planes draws ``n_per_chain`` on each (`random_plane_contacts`).
     """
     if postures is None:
-        postures = random_contact_postures(model, n_per_chain, seed)
-    J_x, _ = model.evaluate(postures).jacobians()
+        postures, planes = random_plane_contacts(model, n_per_chain, seed)
+    J_x, _ = model.evaluate(postures, planes=planes).jacobians()
     cols = None
     if joints_only:
         placements = {j for cm in model.chains.values() for j in cm.chain.joints}

@@ -24,8 +24,10 @@ def contact_postures(
     seed: int | np.random.Generator = 0,
     tol: float = 1e-13,
     max_tries: int | None = None,
+    plane: int | str = 0,
 ) -> np.ndarray:
-    """``n`` in-limit chain postures (n, 15) [rad] where the true model measures 0."""
+    """``n`` in-limit chain postures (n, 15) [rad] where the true model measures 0 on ``plane``
+    (an index into its `plane_names` or a name; default the table)."""
     rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
     lim = joint_limits(true_model.model)
     lo = np.array([lim[j][0] for j in true_model.joint_names])
@@ -40,8 +42,8 @@ def contact_postures(
         if true_model.nq > nj:  # elastic: a load per posture, held while the joints move
             Q = np.hstack([Q, synthetic_wrenches(batch, rng)])
         tries += batch
-        Q = project_onto_contact(true_model, theta_true, Q, tol)
-        y = true_model.measure(Q, theta_true)
+        Q = project_onto_contact(true_model, theta_true, Q, tol, plane=plane)
+        y = true_model.measure(Q, theta_true, plane)
         out.extend(Q[np.abs(y).max(axis=1) < tol])
     if len(out) < n:
         raise PlanecalError(f"only {len(out)} of {n} synthetic contacts converged in {tries} tries")
@@ -54,17 +56,19 @@ def project_onto_contact(
     Q: np.ndarray,
     tol: float = 1e-13,
     iterations: int = 30,
+    plane: int | str = 0,
 ) -> np.ndarray:
-    """Postures moved onto ``f_true(q) = 0`` from ``Q`` (joints only; an elastic posture keeps
-    its wrench): damped Gauss-Newton with minimum-norm steps, projected on the limits. Rows
-    that do not converge are returned as far as they got (check with ``measure``)."""
+    """Postures moved onto ``f_true(q) = 0`` on ``plane`` from ``Q`` (joints only; an elastic
+    posture keeps its wrench): damped Gauss-Newton with minimum-norm steps, projected on the
+    limits. Rows that do not converge are returned as far as they got (check with
+    ``measure``)."""
     lim = joint_limits(true_model.model)
     lo = np.array([lim[j][0] for j in true_model.joint_names])
     hi = np.array([lim[j][1] for j in true_model.joint_names])
     nj = len(lo)
     Q = np.array(Q, dtype=float)
     for _ in range(iterations):
-        ev = true_model.evaluate(Q, theta_true)
+        ev = true_model.evaluate(Q, theta_true, plane=plane)
         if np.abs(ev.y).max() < tol:
             break
         Jq = ev.jacobians()[0][:, :, :nj]
