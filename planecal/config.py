@@ -15,8 +15,9 @@ import numpy as np
 from planecal.calib.design.iroc import KRule, Replacement, SelectionMethod
 from planecal.calib.model.identifiability import Remap
 from planecal.calib.model.noise import NoiseModel, Weighting
+from planecal.core.errors import PlanecalError
 from planecal.core.settings import within
-from planecal.models import Bench, Gripper, Table
+from planecal.models import Bench, BenchPlane, Gripper, Table
 from planecal.models.geometric_errors import ErrorSigmas
 
 _MM, _DEG = 1e-3, float(np.deg2rad(1.0))
@@ -54,8 +55,41 @@ class TruthConfig:
 
 
 @dataclass(frozen=True)
+class PlaneConfig:
+    """One entry of ``[bench] planes``: a further plane beside the table (`BenchPlane`).
+
+    ``rpy_deg`` orients the plane frame (z out of the contact face, towards the robot) in the
+    world, URDF roll, pitch, yaw: (0, 0, 0) faces up like the table, (90, 0, 0) is a vertical
+    board facing -y (on the robot's left), (-90, 0, 0) one facing +y (on its right),
+    (0, -90, 0) one facing -x (in front of it).
+    """
+
+    name: str
+    center_m: tuple[float, float, float] = field(metadata=within(-3.0, 3.0))
+    rpy_deg: tuple[float, float, float] = field(
+        default=(0.0, 0.0, 0.0), metadata=within(-180.0, 180.0)
+    )
+    size_m: tuple[float, float] = field(default=(0.5, 0.5), metadata=within(0.05, 4.0))
+    thickness_m: float = field(default=0.02, metadata=within(0.005, 0.5))
+
+    def __post_init__(self):
+        self.plane()  # a PlanecalError names what is wrong
+
+    def plane(self) -> BenchPlane:
+        """The plane as the models know it."""
+        return BenchPlane(
+            self.name,
+            tuple(self.center_m),  # type: ignore[arg-type]
+            tuple(self.rpy_deg),  # type: ignore[arg-type]
+            tuple(self.size_m),  # type: ignore[arg-type]
+            self.thickness_m,
+        )
+
+
+@dataclass(frozen=True)
 class BenchConfig:
-    """``[bench]``: the nominal table and gripper (the robot's feet stand at half-sitting)."""
+    """``[bench]``: the nominal table and gripper (the robot's feet stand at half-sitting), and
+    the further planes beside the table (``planes``, none by default: the table alone)."""
 
     table_height_m: float = field(default=0.70, metadata=within(0.3, 1.2))
     table_center_xy_m: tuple[float, float] = field(default=(0.62, 0.0), metadata=within(-2.0, 2.0))
@@ -63,6 +97,20 @@ class BenchConfig:
     contact_depth_m: float = field(default=0.16, metadata=within(0.05, 0.4))
     fingertip_radius_m: float = field(default=0.008, metadata=within(0.001, 0.03))
     fingertip_circle_m: float = field(default=0.035, metadata=within(0.01, 0.1))
+    planes: tuple[PlaneConfig, ...] = ()
+    """Further planes, each ``{name, center_m, rpy_deg, size_m, thickness_m}``; the table is
+    always there, as the ``table_*`` keys place it."""
+
+    def __post_init__(self):
+        planes = tuple(p if isinstance(p, PlaneConfig) else PlaneConfig(**p) for p in self.planes)
+        object.__setattr__(self, "planes", planes)  # a report's echo gives them as dicts
+        names = [p.name for p in planes]
+        if len(set(names)) != len(names):
+            raise PlanecalError(f"planes must have distinct names; got {', '.join(names)}")
+
+    def further_planes(self) -> tuple[BenchPlane, ...]:
+        """The planes beside the table, in order."""
+        return tuple(p.plane() for p in self.planes)
 
     def bench(self) -> Bench:
         """The nominal bench: table and gripper."""

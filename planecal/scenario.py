@@ -123,6 +123,21 @@ def _table(path: Path, name: str, table: dict):
         raise ScenarioError(f"{path}: [{name}]: {e}") from None
 
 
+def require_table_only(sc: Scenario, what: str = "a campaign") -> None:
+    """Refuse a scenario whose ``[bench]`` has further planes where only the table is built.
+
+    Raises:
+        ScenarioError: naming the planes and what reads them today.
+    """
+    if sc.bench.planes:
+        names = ", ".join(p.name for p in sc.bench.planes)
+        raise ScenarioError(
+            f"{sc.path}: [bench] planes ({names}): {what} on planes beside the table is not "
+            "built yet (the candidate pool, the motion certificate and the contact controller "
+            "know the table only); `planecal identifiability --scenario` analyses them"
+        )
+
+
 def scenario_keys() -> dict[str, tuple]:
     """Every settable scenario key as ``"table.key"`` -> (type hint, field metadata)."""
     return {f"{t}.{k}": spec for t, cls in _TABLES.items() for k, spec in table_fields(cls).items()}

@@ -3,6 +3,9 @@ identifiability per plane set against a finite-difference reference, and `[bench
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -15,9 +18,12 @@ from planecal.calib.model.plane_sets import (
     numerical_rank,
     plane_set_report,
 )
+from planecal.core.errors import PlanecalError, ScenarioError
+from planecal.scenario import load_scenario
 
 ROOT = Path(__file__).parents[1]
 REFERENCE = ROOT / "tests" / "data" / "single_plane_reference.npz"
+THREE = ROOT / "scenarios" / "three_planes.toml"
 FRONT = models.BenchPlane("front", (0.78, 0.0, 0.95), (0.0, -90.0, 0.0), (0.5, 1.0))
 LEFT = models.BenchPlane("left", (0.55, 0.62, 0.95), (90.0, 0.0, 0.0), (0.5, 0.5))
 
@@ -169,3 +175,92 @@ def test_numerical_rank_counts_what_it_should():
     A = rng.normal(size=(50, 7)) @ rng.normal(size=(7, 12))
     assert numerical_rank(A) == 7
     assert numerical_rank(A + 1e-3 * rng.normal(size=A.shape)) == 12
+
+
+# ---- [bench] planes ------------------------------------------------------------------------
+
+
+def test_scenario_planes_reach_the_model():
+    """scenarios/three_planes.toml: two boards beside the table, as the tests' planes; without a
+    [bench] planes key a scenario is the table alone."""
+    sc = load_scenario(THREE)
+    assert sc.bench.further_planes() == (FRONT, LEFT)
+    assert load_scenario(ROOT / "scenarios" / "default.toml").bench.further_planes() == ()
+    n = FRONT.plane_in_world()[:3, 2]
+    assert np.allclose(n, [-1, 0, 0]) and np.allclose(LEFT.plane_in_world()[:3, 2], [0, -1, 0])
+
+
+@pytest.mark.parametrize(
+    "planes, message",
+    [
+        ('[{ name = "table", center_m = [0.8, 0, 1] }]', "plane name 'table' is the table's"),
+        ('[{ name = "w", center_m = [0.8, 0, 1], rpy_deg = [0, 90, 0] }]', "faces away"),
+        ("[{ center_m = [0.8, 0, 1] }]", "'name' is required"),
+        ('[{ name = "w", center_m = [0.8, 0] }]', "center_m must be a list of three values"),
+        ('[{ name = "w", centre_m = [0.8, 0, 1] }]', "unknown key 'centre_m'; valid: name"),
+        ('[{ name = "w", center_m = [9, 0, 1] }]', "each a number in \\[-3.0, 3.0\\]"),
+        ('[{ name = "w", center_m = [0.8, 0, 1], size_m = [0, 1] }]', "size_m must be"),
+        ("3", "planes must be a list of tables; got 3"),
+        ("[3]", "planes\\[0\\] must be a table"),
+        ('[{ name = "W", center_m = [0.8, 0, 1] }]', "must be a lower-case identifier"),
+        (
+            '[{ name = "w", center_m = [0.8, 0, 1] }, { name = "w", center_m = [0.7, 0, 1] }]',
+            "planes must have distinct names; got w, w",
+        ),
+    ],
+)
+def test_bad_planes_are_one_line_naming_the_key(tmp_path, planes, message):
+    p = tmp_path / "s.toml"
+    p.write_text(f"[bench]\nplanes = {planes}\n")
+    with pytest.raises(ScenarioError, match=message) as e:
+        load_scenario(p)
+    assert "\n" not in str(e.value) and str(p) in str(e.value)
+
+
+def test_a_bench_plane_validates_itself():
+    with pytest.raises(PlanecalError, match="faces away"):
+        models.BenchPlane("back", (-0.5, 0.0, 1.0), (0.0, -90.0, 0.0))
+    with pytest.raises(PlanecalError, match="distinct"):
+        calib.build_model(planes=(FRONT, FRONT))
+
+
+def test_the_study_and_campaign_refuse_planes_they_cannot_play_yet(tmp_path):
+    from planecal.scenario import require_table_only
+
+    with pytest.raises(ScenarioError, match="planes \\(front, left\\): a campaign on planes"):
+        require_table_only(load_scenario(THREE))
+    require_table_only(load_scenario(ROOT / "scenarios" / "quick.toml"))
+
+
+def _cli(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "planecal.cli", *args], capture_output=True, text=True, timeout=600
+    )
+
+
+def test_cli_identifiability_planes_json_and_bad_input(tmp_path):
+    """`planecal identifiability --scenario --planes`: the nested sets in the order given, with
+    the finite-difference count; an unknown plane or a set without the table is exit 2, one
+    line; a campaign on the three-plane scenario is exit 2, one line."""
+    p = _cli(
+        "identifiability", "--scenario", str(THREE), "--planes", "table", "left",
+        "--postures", "20", "--json", "--finite-differences",
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr[-2000:]
+    rep = json.loads(p.stdout)
+    assert [s["planes"] for s in rep["sets"]] == [["table"], ["table", "left"]]
+    assert [pl["name"] for pl in rep["planes"]] == ["table", "left"]
+    for entry in rep["sets"]:
+        assert entry["combined"]["n_base"] == entry["combined"]["n_base_finite_differences"]
+    for args, message in (
+        (("--scenario", str(THREE), "--planes", "table", "roof"), "valid: table, front, left"),
+        (("--scenario", str(THREE), "--planes", "front"), "a plane set starts with 'table'"),
+        (("--planes", "table", "front"), "valid: table"),
+    ):
+        p = _cli("identifiability", *args)
+        assert p.returncode == 2 and message in p.stderr, p.stderr[-2000:]
+        assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+    p = _cli("campaign", str(THREE), "--out", str(tmp_path / "run"))
+    assert p.returncode == 2 and "not built yet" in p.stderr
+    assert len(p.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 from planecal.campaign.folder import CampaignFolder
 from planecal.campaign.run import Campaign, Progress
-from planecal.scenario import Scenario
+from planecal.scenario import Scenario, require_table_only
 
 
 def run_campaign(
@@ -26,6 +26,7 @@ def run_campaign(
     from planecal.campaign.report.report_md import write_report_md
     from planecal.campaign.workdir import WorkDir
 
+    require_table_only(scenario)
     c = Campaign(scenario, out, seed, resume, progress, workers)
     c.run()
     rep = build_report(c.folder, scenario, c.seed, workers=c.workers, this_run_s=c.this_run_s)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import typing
-from dataclasses import fields
+from dataclasses import MISSING, fields, is_dataclass
 
 from planecal.core.errors import PlanecalError, ScenarioError
 
@@ -58,21 +58,48 @@ def check_value(where: str, value, hint, meta):
                 f"{list(valid)}; got {value!r}"
             )
         return tuple(v for v in valid if v in value)
-    if origin is tuple and len(args) == 2 and args[0] is args[1] and args[0] in (int, float):
+    if origin is tuple and len(args) in (2, 3) and len(set(args)) == 1 and args[0] in (int, float):
         lo_hi = meta.get("range")
+        count = ("two", "three")[len(args) - 2]
         try:
-            if not isinstance(value, list) or len(value) != 2:
-                raise ScenarioError("not a pair")
+            if not isinstance(value, list) or len(value) != len(args):
+                raise ScenarioError(f"not {count} values")
             pair = tuple(_number(where, v, args[0], lo_hi) for v in value)
         except PlanecalError:
             raise ScenarioError(
-                f"{where} must be a list of two values, each "
+                f"{where} must be a list of {count} values, each "
                 f"{_describe(args[0], lo_hi)}; got {value!r}"
             ) from None
         if meta.get("ordered") and not pair[0] < pair[1]:
             raise ScenarioError(f"{where} must be [low, high] with low < high; got {value!r}")
         return pair
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis and is_dataclass(args[0]):
+        if not isinstance(value, list):
+            raise ScenarioError(f"{where} must be a list of tables; got {value!r}")
+        return tuple(check_table(f"{where}[{i}]", v, args[0]) for i, v in enumerate(value))
     raise TypeError(f"no scenario check for a field of type {hint!r} ({where})")
+
+
+def check_table(where: str, value, cls):
+    """One table of a list of tables (``[bench] planes``): its keys checked as a scenario
+    table's, the ones without a default required, then ``cls(**values)``."""
+    spec = table_fields(cls)
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} must be a table {{{', '.join(spec)}}}; got {value!r}")
+    unknown = [k for k in value if k not in spec]
+    if unknown:
+        raise ScenarioError(f"{where}: unknown key {unknown[0]!r}; valid: {', '.join(spec)}")
+    required = [
+        f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING
+    ]
+    missing = [k for k in required if k not in value]
+    if missing:
+        raise ScenarioError(f"{where}: {missing[0]!r} is required; the keys: {', '.join(spec)}")
+    values = {k: check_value(f"{where} {k}", v, *spec[k]) for k, v in value.items()}
+    try:
+        return cls(**values)
+    except PlanecalError as e:
+        raise ScenarioError(f"{where}: {e}") from None
 
 
 def _number(where: str, value, kind, lo_hi):

@@ -50,7 +50,7 @@ def run_replay(
         write_json,
     )
     from planecal.replay.logs import read_logged
-    from planecal.scenario import load_scenario
+    from planecal.scenario import load_scenario, require_table_only
 
     t0 = time.perf_counter()
     side = get_chain(side).side
@@ -58,6 +58,7 @@ def run_replay(
         raise PlanecalError("--validate needs at least one held-out log")
     seeds = [int(s) for s in seeds]
     scenario = load_scenario(scenario_path)
+    require_table_only(scenario, "a replay")
     if effort_scale is None:
         effort_scale = scenario.experiment.effort_scale
     if not (1.0 <= effort_scale <= 10.0):

@@ -18,7 +18,13 @@ from typing import Literal, get_args
 from planecal.core.errors import PlanecalError, ScenarioError
 from planecal.core.jsonio import input_hash
 from planecal.core.settings import check_value, table_fields
-from planecal.scenario import Scenario, load_scenario, read_toml, with_overrides
+from planecal.scenario import (
+    Scenario,
+    load_scenario,
+    read_toml,
+    require_table_only,
+    with_overrides,
+)
 from planecal.study.roundtrip_run import RoundtripConfig
 
 StudyKind = Literal["campaign", "roundtrip"]
@@ -95,6 +101,7 @@ class Study:
             sc, rt = None, None
             if self.kind == "campaign":
                 sc = with_overrides(self.campaign_scenario(), cell, f"{self.path}: [grid]")
+                require_table_only(sc, "a study's campaign")
             else:
                 rt = _roundtrip_with(self.roundtrip_config(), cell, f"{self.path}: [grid]")
             for seed in self.seeds:
