@@ -1,4 +1,5 @@
-"""The MuJoCo scene: the true (error-injected) TALOS, the floor, the table and the gripper.
+"""The MuJoCo scene: the true (error-injected) TALOS, the floor, the table, the bench's further
+planes (walls, panels) and the gripper.
 
 Built with MjSpec from ``talos_reduced.urdf`` with static fusing off, so that the soles, the
 wrist F/T links and the tool frames survive as bodies whose frames equal Pinocchio's. Both soles
@@ -13,12 +14,20 @@ lose their collisions: the calibration gripper replaces them.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
-from planecal.models import CHAIN_NAMES, Bench, disabled_collision_pairs, get_chain, urdf_text
+from planecal.models import (
+    CHAIN_NAMES,
+    Bench,
+    BenchPlane,
+    disabled_collision_pairs,
+    get_chain,
+    urdf_text,
+)
 from planecal.models.geometric_errors import GeometricErrors
 from planecal.models.lie import inverse
 from planecal.sim.config import SceneConfig
@@ -28,6 +37,7 @@ from planecal.sim.world.truth import (
     apply_placement_errors,
     matrix_to_pose,
     true_contact_in_tool,
+    true_further_plane_in_world,
     true_plane_in_world,
 )
 
@@ -114,6 +124,36 @@ def _add_world(spec: mujoco.MjSpec, bench: Bench, truth: GeometricErrors, o: Sce
     body.add_site(name="table_plane", size=[0.01, 0, 0])
 
 
+def plane_body_name(plane: str) -> str:
+    """Name of a further plane's body and geom in the MuJoCo scene (its site: ``<name>_face``)."""
+    return f"plane_{plane}"
+
+
+def _add_planes(
+    spec: mujoco.MjSpec, planes: Sequence[BenchPlane], truth: GeometricErrors, o: SceneConfig
+) -> None:
+    """Each further plane as a board: a box behind its contact face at its TRUE pose (the body
+    frame is the true plane frame, z out of the face), colliding as the table does."""
+    on = 1 if o.table_collision else 0
+    for p in planes:
+        pos, quat = matrix_to_pose(true_further_plane_in_world(p, truth))
+        name = plane_body_name(p.name)
+        body = spec.worldbody.add_body(name=name, pos=pos, quat=quat)
+        body.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[0, 0, -p.thickness_m / 2],
+            size=[p.size_m[0] / 2, p.size_m[1] / 2, p.thickness_m / 2],
+            contype=on,
+            conaffinity=on,
+            friction=[o.friction, 0.005, 0.0001],
+            solref=[o.contact_solref_s, 1.0],
+            solimp=[0.95, 0.99, o.contact_solimp_width_m, 0.5, 2.0],
+            rgba=[0.45, 0.5, 0.6, 1],
+        )
+        body.add_site(name=f"{name}_face", size=[0.01, 0, 0])
+
+
 def _add_robot_io(spec: mujoco.MjSpec, o: SceneConfig) -> list[str]:
     """Servos and encoders on every hinge but the passive hip ones; returns the hinge names in
     document order."""
@@ -188,6 +228,8 @@ class Scene:
     elastic_joints: tuple[str, ...] = ()
     """The passive series hinges of the compliant joints (`planecal.sim.world.joint_compliance`;
     none when rigid): in ``qpos``, without servo or encoder."""
+    T_world_planes: dict[str, np.ndarray] = field(default_factory=dict)
+    """The bench's further planes (none: the table alone): name -> 4x4 true plane frame."""
 
     def __post_init__(self):
         m = self.model
@@ -267,9 +309,11 @@ def build_scene(
     truth: GeometricErrors | None = None,
     bench: Bench | None = None,
     options: SceneConfig | None = None,
+    planes: Sequence[BenchPlane] = (),
 ) -> Scene:
     """Compile the scene of the true robot on the bench (the state is not initialised yet:
-    call `planecal.sim.stand` to put the robot at a posture and settle it)."""
+    call `planecal.sim.stand` to put the robot at a posture and settle it). ``planes``: the
+    bench's further planes, each a board at its true pose (default: the table alone)."""
     truth = truth or GeometricErrors.zero()
     bench = bench or Bench()
     o = options or SceneConfig()
@@ -281,6 +325,7 @@ def build_scene(
     for side in CHAIN_NAMES:
         _add_gripper(spec, bench, truth, side, o)
     _add_world(spec, bench, truth, o)
+    _add_planes(spec, planes, truth, o)
     flex: tuple[str, ...] = ()
     if o.hip_flex_stiffness_nm_per_rad > 0:
         flex = add_hip_flex(spec, o.hip_flex_stiffness_nm_per_rad, o.hip_flex_axes)
@@ -300,6 +345,7 @@ def build_scene(
         true_plane_in_world(bench, truth),
         flex,
         elastic_joints=elastic,
+        T_world_planes={p.name: true_further_plane_in_world(p, truth) for p in planes},
     )
     scene.reset_welds()
     return scene

@@ -17,9 +17,10 @@ import mujoco
 import numpy as np
 
 from planecal.core.errors import PlanecalError
-from planecal.models import Bench, get_chain
+from planecal.models import Bench, BenchPlane, get_chain
 from planecal.models.geometric_errors import GeometricErrors
 from planecal.models.lie import placement_error, tilt_error, transform
+from planecal.models.parameters import plane_prefix
 from planecal.models.talos import URDF_PATH
 
 
@@ -84,6 +85,20 @@ def true_plane_in_world(bench: Bench, errors: GeometricErrors) -> np.ndarray:
         )
     terms = left if left.any() else right
     return bench.table.plane_in_world() @ tilt_error(*terms)
+
+
+def true_further_plane_in_world(plane: BenchPlane, errors: GeometricErrors) -> np.ndarray:
+    """4x4 true frame of a further plane of the bench: its nominal frame with its (shared)
+    ``<side>_plane_<name>`` error; one board, so both chains' errors must agree, as the table's."""
+    left = errors.plane_terms(plane_prefix("left", plane.name))
+    right = errors.plane_terms(plane_prefix("right", plane.name))
+    if left.any() and right.any() and not np.allclose(left, right, rtol=0, atol=1e-15):
+        raise PlanecalError(
+            f"left and right errors of plane {plane.name!r} differ: the simulation has one "
+            "board; sample the errors with GeometricErrors.sample(planes=...)"
+        )
+    terms = left if left.any() else right
+    return plane.plane_in_world() @ tilt_error(*terms)
 
 
 def true_contact_in_tool(bench: Bench, errors: GeometricErrors, side: str) -> np.ndarray:
