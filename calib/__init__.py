@@ -39,11 +39,17 @@ from planecal.calib.model.identifiability import (
     analyse,
     base_parameters,
     random_contact_postures,
+    random_plane_contacts,
     random_postures,
 )
 from planecal.calib.model.kinematics import ChainModel, Evaluation
 from planecal.calib.model.noise import NoiseModel
 from planecal.calib.model.plane_contact import PlaneContactModel, Stacked, build_model
+from planecal.calib.model.plane_sets import (
+    finite_difference_regressor,
+    perfect_data_pose_floor,
+    plane_set_report,
+)
 from planecal.calib.model.synthetic import contact_postures, encoder_readings
 from planecal.models.geometric_errors import ErrorSigmas, GeometricErrors
 from planecal.models.parameters import ParameterSpace, chain_parameter_names
@@ -91,6 +97,7 @@ __all__ = [
     "detmax",
     "encoder_readings",
     "estimate",
+    "finite_difference_regressor",
     "fit_plane",
     "iroc",
     "load_pool",
@@ -99,8 +106,11 @@ __all__ = [
     "o1",
     "o1_along",
     "o1_from_logdet",
+    "perfect_data_pose_floor",
     "perturbed_urdf",
+    "plane_set_report",
     "random_contact_postures",
+    "random_plane_contacts",
     "random_postures",
     "read_chain_postures",
     "read_joint_log",

@@ -123,15 +123,19 @@ def perfect_data_pose_floor(
     sigmas: ErrorSigmas | None = None,
     seeds: Sequence[int] = tuple(range(10)),
     n_per_chain: int = 40,
+    truths: Sequence[np.ndarray] | None = None,
 ) -> dict:
     """The 6D hand-pose error a calibration on this plane set leaves with perfect data: for each
     seeded truth (`GeometricErrors.sample`), what the base parameters cannot carry back through
     the prior remap (``x - remap A x``), seen as the foot -> contact pose error at random
     in-limit postures (first order). The floor no number of contacts on these planes lowers.
 
+    ``truths``: given error vectors (``model.space`` order) instead of the seeded draws (a
+    campaign's truth, say).
+
     Returns:
-        {"position_mm", "rotation_deg"}: median over ``seeds`` of the mean error norm, and
-        ``*_range`` [min, max], ``seeds``.
+        {"position_mm", "rotation_deg"}: median over ``seeds`` (or ``truths``) of the mean
+        error norm, and ``*_range`` [min, max], ``seeds``.
     """
     sigmas = sigmas or ErrorSigmas()
     sigma = np.array([sigmas.sigma(n) for n in model.space.names])
@@ -148,11 +152,16 @@ def perfect_data_pose_floor(
         blocks.append(P)
     pose = np.vstack(blocks)
     pos, rot = [], []
-    for seed in seeds:
-        further = model.plane_names[1:]
-        x = GeometricErrors.sample(seed, sigmas, model.space.chains, planes=further).vector(
-            model.space
-        )
+    further = model.plane_names[1:]
+    drawn = truths is None
+    if truths is None:
+        truths = [
+            GeometricErrors.sample(seed, sigmas, model.space.chains, planes=further).vector(
+                model.space
+            )
+            for seed in seeds
+        ]
+    for x in truths:
         e = (pose @ (x - remap.to_full(remap.from_full(x)))).reshape(-1, 6)
         pos.append(1e3 * float(np.mean(np.linalg.norm(e[:, :3], axis=1))))
         rot.append(float(np.degrees(np.mean(np.linalg.norm(e[:, 3:], axis=1)))))
@@ -161,7 +170,7 @@ def perfect_data_pose_floor(
         "position_mm_range": [round(min(pos), 3), round(max(pos), 3)],
         "rotation_deg": round(float(np.median(rot)), 4),
         "rotation_deg_range": [round(min(rot), 4), round(max(rot), 4)],
-        "seeds": list(seeds),
+        "seeds": list(seeds) if drawn else [],
     }
 
 
