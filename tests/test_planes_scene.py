@@ -77,3 +77,47 @@ def test_boards_collide_as_the_table_does():
         assert m.geom_conaffinity[g] == m.geom_conaffinity[scene.table_geom] == int(on)
         assert np.array_equal(m.geom_friction[g], m.geom_friction[scene.table_geom])
         assert np.array_equal(m.geom_solref[g], m.geom_solref[scene.table_geom])
+
+
+def test_recording_draws_each_board_where_the_scene_has_it(tmp_path):
+    """log_further_planes: each board's box in recording.rrd, read back, has the MuJoCo board's
+    centre and orientation (true pose, injected error included) and its half sizes."""
+    import pyarrow as pa
+    from rerun.chunk import RrdReader
+
+    from planecal.campaign.recording.rerun_log import Recording
+    from planecal.campaign.recording.writer import log_further_planes
+
+    sc = load_scenario(THREE)
+    planes = sc.bench.further_planes()
+    truth = GeometricErrors.sample(4, planes=[p.name for p in planes])
+    scene = sim.build_scene(truth, sc.bench.bench(), planes=planes)
+    mujoco.mj_forward(scene.model, scene.data)
+    path = tmp_path / "r.rrd"
+    rec = Recording(path, "planes")
+    logged = log_further_planes(rec, planes, truth)
+    rec.close()
+    store = RrdReader(path).store()
+    for p in planes:
+        assert np.allclose(logged[p.name], scene.T_world_planes[p.name], atol=1e-12)
+        chunks = store.stream().filter(content=f"/world/planes/{p.name}").to_chunks()
+        tbl = pa.Table.from_batches([c.to_record_batch() for c in chunks])
+        centre = np.array(tbl.column("Boxes3D:centers").to_pylist()[0][0])
+        quat = np.array(tbl.column("Boxes3D:quaternions").to_pylist()[0][0])
+        half = np.array(tbl.column("Boxes3D:half_sizes").to_pylist()[0][0])
+        g = scene.data.geom(plane_body_name(p.name))
+        assert np.allclose(centre, g.xpos, atol=1e-6)
+        R = _rotation_xyzw(quat)
+        assert np.allclose(R, g.xmat.reshape(3, 3), atol=1e-6)
+        assert np.allclose(half, scene.model.geom(plane_body_name(p.name)).size, atol=1e-7)
+
+
+def _rotation_xyzw(q) -> np.ndarray:
+    x, y, z, w = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )

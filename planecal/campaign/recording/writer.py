@@ -22,6 +22,7 @@ Where a robot is not moved (e.g. the truth on the candidate timeline) it stands 
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -43,7 +44,7 @@ from planecal.campaign.recording.marks import ContactMarks
 from planecal.campaign.recording.rerun_log import Recording
 from planecal.campaign.standing_base import StandingBase
 from planecal.config import BenchConfig
-from planecal.models import CHAIN_NAMES, Bench, half_sitting
+from planecal.models import CHAIN_NAMES, Bench, BenchPlane, half_sitting
 from planecal.sim.world.geometry import ROD_RADIUS_M, ROD_TOP_BELOW_TOOL_M
 
 ROBOTS = {
@@ -101,12 +102,13 @@ def write_recording(
     bench_table: dict[str, Any] = {
         k: tuple(v) if isinstance(v, list) else v for k, v in tables["bench"].items()
     }
-    bench = BenchConfig(**bench_table).bench()
+    bench_cfg = BenchConfig(**bench_table)
+    bench = bench_cfg.bench()
     final = root / "recording.rrd"
     part = root / "recording.rrd.part"
     rec = Recording(part, f"{report['scenario']['name']}-seed{report['seed']}")
     try:
-        ctx = _Context(folder, report, bench, rec)
+        ctx = _Context(folder, report, bench, rec, bench_cfg.further_planes())
         pool = folder.pool
         steps = (
             ("bench", ctx.log_bench),
@@ -153,11 +155,49 @@ def rest_indexes() -> list[rr.TimeColumn]:
     ]
 
 
+PLANE_COLOR = (115, 128, 153)
+"""The further planes' boards in the 3D views (the scene's colour)."""
+
+
+def log_further_planes(
+    rec: Recording, planes: Sequence[BenchPlane], truth: GeometricErrors
+) -> dict[str, np.ndarray]:
+    """Each further plane of the bench as ``world/planes/<name>``: its board (a box behind its
+    face) at its TRUE pose, as the MuJoCo scene has it, and ``.../nominal`` its face's outline at
+    the nominal pose. Returns name -> the true 4x4 plane frame logged."""
+    from planecal.sim.world.truth import true_further_plane_in_world
+
+    out = {}
+    for p in planes:
+        T = out[p.name] = true_further_plane_in_world(p, truth)
+        T_box = T.copy()
+        T_box[:3, 3] = T[:3, :3] @ [0.0, 0.0, -p.thickness_m / 2] + T[:3, 3]
+        half = [p.size_m[0] / 2, p.size_m[1] / 2, p.thickness_m / 2]
+        rec.log_box(f"world/planes/{p.name}", T_box, half, PLANE_COLOR)
+        hx, hy = half[0], half[1]
+        face = np.array([[hx, hy, 0], [-hx, hy, 0], [-hx, -hy, 0], [hx, -hy, 0], [hx, hy, 0]])
+        N = p.plane_in_world()
+        rec.rec.log(
+            f"world/planes/{p.name}/nominal",
+            rr.LineStrips3D([face @ N[:3, :3].T + N[:3, 3]], radii=0.002, colors=[(120, 120, 120)]),
+            static=True,
+        )
+    return out
+
+
 class _Context:
     """What the logging steps share: the folder, its report, the bench and the robots."""
 
-    def __init__(self, folder: CampaignFolder, report: dict, bench: Bench, rec: Recording):
+    def __init__(
+        self,
+        folder: CampaignFolder,
+        report: dict,
+        bench: Bench,
+        rec: Recording,
+        planes: Sequence[BenchPlane] = (),
+    ):
         self.folder, self.report, self.bench, self.rec = folder, report, bench, rec
+        self.planes = tuple(planes)
         self.truth = folder.require(folder.truth, "stages/truth.json (the truth stage)").errors
         self.robots: dict[str, StandingBase] = {}
         self.marks: ContactMarks | None = None
@@ -180,6 +220,7 @@ class _Context:
         for side, planes in self.report.get("plane_in_sole", {}).items():
             T = self.bench.foot_in_world(side) @ np.asarray(planes["identified"])
             self._outline(f"world/table_top/identified_{side}", T, top, SIDE_COLORS[side])
+        log_further_planes(self.rec, self.planes, self.truth)
         scene = sim.build_scene(GeometricErrors.zero(), self.bench)
         self.encoder_names = list(scene.joint_names)
         for side in CHAIN_NAMES:
