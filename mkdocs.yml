@@ -68,6 +68,7 @@ nav:
       - Candidate pool and certified motions: results/candidates.md
       - Posture selection (IROC, DETMAX, random): results/selection.md
       - Identifiability and calibration core: results/identifiability.md
+      - More planes (identifiability per plane set): results/planes.md
       - Identification, NEES and the covariance bootstrap: results/covariance.md
       - Hip flexibility (elastic model): results/elastic.md
       - Real TALOS logs: results/real-logs.md
