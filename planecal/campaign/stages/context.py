@@ -33,12 +33,13 @@ def scenario_dict(sc: Scenario) -> dict:
 def stage_keys(sc: Scenario, seed: int) -> dict[str, str]:
     """Fingerprint of each stage's inputs: a stage (or a contact) is reused by ``--resume``
     only while everything it depends on is unchanged."""
+    bench = _bench_key(sc)
     k = {
         "truth": input_hash("truth", sc.truth, seed),
-        "pool": input_hash("pool", sc.candidates, sc.bench),
-        "identifiability": input_hash("identifiability", sc.bench, seed),
+        "pool": input_hash("pool", sc.candidates, bench),
+        "identifiability": input_hash("identifiability", bench, seed),
     }
-    k["contact"] = input_hash("contact", k["truth"], k["pool"], sc.experiment, sc.bench, seed)
+    k["contact"] = input_hash("contact", k["truth"], k["pool"], sc.experiment, bench, seed)
     noise_only = dataclasses.replace(sc.identification, model="geometric")  # the predicted
     k["selection"] = input_hash(
         "selection", k["pool"], sc.selection, sc.experiment, noise_only, seed
@@ -47,6 +48,15 @@ def stage_keys(sc: Scenario, seed: int) -> dict[str, str]:
     k["identification"] = input_hash("identification", k["experiment"], sc.identification)
     k["validation"] = input_hash("validation", k["identification"], sc.validation)
     return k
+
+
+def _bench_key(sc: Scenario) -> dict:
+    """The ``[bench]`` table as the stage keys hash it: without ``planes`` when there are none,
+    so that a table-only scenario keeps the keys it had before planes existed."""
+    d = dataclasses.asdict(sc.bench)
+    if not d["planes"]:
+        del d["planes"]
+    return d
 
 
 def contact_options():
