@@ -38,8 +38,9 @@ FD_STEP = 1e-6
 (~h^2) and round-off (~1e-16 / h) both stay near 1e-10 of the regressor's scale."""
 FD_RANK_TOLERANCE = 1e-6
 """Relative singular value below which a finite-difference regressor direction counts as null.
-On TALOS the analytic regressor's singular values fall from ~5e-3 of the largest at the rank to
-~1e-15 past it; finite differences lift the null ones to ~1e-10, far below this."""
+On TALOS (left chain, table + a front board, 40 postures per plane) the analytic regressor's
+relative singular values fall from 4.2e-3 at the rank to 1.5e-15 past it; finite differences
+lift the null ones to 2.6e-11, far below this."""
 IDENTIFIABLE_TOLERANCE = 1e-6
 """A parameter is identifiable on its own when the null space's component along it is below
 this (unit null directions): its value follows from the measurements whatever the others."""
