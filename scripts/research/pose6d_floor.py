@@ -27,7 +27,7 @@ def main() -> None:
     for path in args.folders:
         folder = CampaignFolder(path)
         rep = folder.require(folder.report(), "report.json")
-        truth = folder.require(folder.truth(), "stages/truth.json").errors
+        truth = folder.require(folder.truth, "stages/truth.json").errors
         tables = rep["scenario"]["tables"]
         bench = BenchConfig(**tables.get("bench", {})).bench()
         sigmas = TruthConfig(**tables.get("truth", {})).error_sigmas()
