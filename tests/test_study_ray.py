@@ -363,3 +363,129 @@ def test_resume_after_an_interrupted_study_runs_only_the_missing_runs(tmp_path, 
     for k in set(rows) - set(done):
         rec = json.loads((out / "runs" / k / "run.json").read_text())
         assert rec["finished_at"] > max(json.loads(t)["finished_at"] for t in before.values())
+
+
+NODE_LOSS = """\
+name = "loss"
+kind = "roundtrip"
+seeds = [0, 1, 2, 3]
+[roundtrip]
+train = 30
+validation = 2
+chains = ["left"]
+"""
+"""Four one-chain round trips (about 3 s of one core each, URDFs left on their node)."""
+
+
+def _records(out: Path) -> dict[str, dict]:
+    """The run.json of every finished run (each folder is renamed into place whole)."""
+    return {
+        p.parent.name: json.loads(p.read_text())
+        for p in (out / "runs").glob("*/run.json")
+        if not p.parent.name.startswith(".")
+    }
+
+
+def test_a_study_survives_a_lost_node(tmp_path, monkeypatch):
+    """A real three-node Ray cluster (`ray.cluster_utils.Cluster`, token auth on: a head that
+    runs no task and two one-CPU worker nodes, each with a planecal cache of its own, as
+    machines that share no filesystem). Once a worker node has finished a run and started
+    another, its raylet is killed (no drain). The study still exits 0 with every row ok: the run
+    in flight was rerun on the other node (its run.json lists the lost attempt) and gives the
+    row of the same round trip computed here; the runs that had finished on the dead node keep
+    their rows and light files, and their run.json says their heavy files are lost; the others'
+    heavy files are on their node as listed."""
+    from ray.cluster_utils import Cluster
+
+    from planecal.study import RoundtripConfig, run_roundtrip
+
+    tmp = _short_tmp()
+    token = tmp / "token"
+    token.write_text(secrets.token_hex(32))
+    token.chmod(0o600)
+    for k, v in _env(tmp, RAY_AUTH_TOKEN_PATH=str(token)).items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    study = tmp_path / "loss.toml"
+    study.write_text(NODE_LOSS)
+    out = tmp_path / "out"
+    cache = {i: tmp / f"node{i}" for i in range(3)}
+    cluster = None
+    proc = None
+    try:
+        cluster = Cluster(
+            initialize_head=True,
+            head_node_args={
+                "num_cpus": 0,  # the driver's node: every run goes to a worker node
+                "include_dashboard": False,
+                "temp_dir": str(tmp / "ray"),
+                "env_vars": {"PLANECAL_CACHE": str(cache[0])},
+            },
+        )
+        workers = [
+            cluster.add_node(num_cpus=1, env_vars={"PLANECAL_CACHE": str(cache[i])}) for i in (1, 2)
+        ]
+        node_cache = {n.node_id: cache[i] for i, n in zip((1, 2), workers)}
+        err = (tmp_path / "stderr").open("w")
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "planecal.cli", "study", str(study), "--out", str(out)]
+            + ["--address", cluster.address],
+            env={**os.environ, "PLANECAL_CACHE": str(tmp / "driver")},
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+        )
+        victim, deadline = None, time.time() + 300
+        while victim is None:
+            assert proc.poll() is None, (tmp_path / "stderr").read_text()[-3000:]
+            assert time.time() < deadline, "no worker node held a finished run and a started one"
+            done = {k: r["worker"]["node_id"] for k, r in _records(out).items()}
+            for node in workers:
+                started = {p.name for p in node_cache[node.node_id].glob("study_runs/*/*")}
+                finished_here = sorted(k for k, n in done.items() if n == node.node_id)
+                in_flight = sorted(started - set(done))
+                if finished_here and in_flight:
+                    victim = node
+                    break
+            time.sleep(0.05)
+        cluster.remove_node(victim, allow_graceful=False)  # SIGKILL: its raylet and workers
+        survivor = next(n.node_id for n in workers if n is not victim)
+        stdout, _ = proc.communicate(timeout=300)
+        err.close()
+        stderr = (tmp_path / "stderr").read_text()
+        assert proc.returncode == 0, stderr[-3000:]
+        rows, recs = _rows(out), _records(out)
+        assert list(rows) == [f"seed={s}" for s in range(4)]
+        assert all(r["status"] == "ok" and r["dof"] == 58 for r in rows.values()), rows
+        cfg = RoundtripConfig(train=30, validation=2, chains=("left",))
+        for k in in_flight:  # rerun where it could be, with the numbers of an undisturbed run
+            rec = recs[k]
+            assert [a["status"] for a in rec["attempts"]] == ["lost"], rec["attempts"]
+            assert rec["attempts"][0]["error"].startswith(("NodeDiedError", "WorkerCrashedError"))
+            assert rec["worker"]["node_id"] == survivor
+            assert f"run {k} lost its worker" in stderr
+            here = row_from_report(k, run_roundtrip(cfg, rows[k]["seed"]), [])
+            assert _untimed({k: rows[k]}) == _untimed({k: here})
+        for k in finished_here:  # finished on the dead node: row and light files stand
+            heavy = recs[k]["heavy_files"]
+            assert heavy["state"] == "lost" and heavy["node_id"] == victim.node_id, heavy
+            assert sorted(heavy["files"]) == ["calibrated.urdf", "truth.urdf"]
+            assert recs[k]["attempts"] == [] and (out / "runs" / k / "report.json").is_file()
+        assert f"Ray node {victim.node_id} died; the heavy files of {len(finished_here)}" in stderr
+        for k in set(rows) - set(finished_here):  # their heavy files are on the surviving node
+            heavy = recs[k]["heavy_files"]
+            assert heavy["state"] == "on_node" and heavy["node_id"] == survivor, heavy
+            assert Path(heavy["dir"]).is_relative_to(node_cache[survivor])
+            sizes = {f: (Path(heavy["dir"]) / f).stat().st_size for f in heavy["files"]}
+            assert sizes == heavy["files"] and len(sizes) == 2
+        assert (
+            f"heavy files lost with their node: {len(finished_here)} run"
+            in (out / "report.md").read_text()
+        )
+        assert "4/4 runs finished, 0 failed" in stdout
+    finally:
+        if proc is not None and proc.poll() is None:
+            proc.kill()
+        if cluster is not None:
+            cluster.shutdown()
+        shutil.rmtree(tmp, ignore_errors=True)

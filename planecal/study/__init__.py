@@ -8,6 +8,7 @@ runs.
 
 from planecal.study.engine import CPUS_PER_RUN, MAX_RETRIES, run_study
 from planecal.study.gather import gather_campaigns
+from planecal.study.record import HEAVY_STATES, StudyWarning
 from planecal.study.report import write_study_report
 from planecal.study.roundtrip_run import RoundtripConfig, run_roundtrip
 from planecal.study.rows import COLUMNS, STATUSES, row_from_report
@@ -16,12 +17,14 @@ from planecal.study.spec import KINDS, RunConfig, Study, load_study
 __all__ = [
     "COLUMNS",
     "CPUS_PER_RUN",
+    "HEAVY_STATES",
     "KINDS",
     "MAX_RETRIES",
     "STATUSES",
     "RoundtripConfig",
     "RunConfig",
     "Study",
+    "StudyWarning",
     "gather_campaigns",
     "load_study",
     "row_from_report",

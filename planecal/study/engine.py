@@ -4,24 +4,37 @@ Without an address a fresh local Ray instance is started (``address="local"``: n
 another ``ray start`` left running); with ``address`` (or ``RAY_ADDRESS``) the driver joins that
 cluster, with the token that ``RAY_AUTH_TOKEN_PATH`` names when the cluster uses token
 authentication (Ray 2.61's default). Each finished run is written to ``DIR/runs/<run_id>/``
-(built in a temporary folder, then renamed into place) and as a row into results.csv and
-results.json (rewritten atomically after every run), so an interrupted study loses no finished
-run and ``resume=True`` runs only the missing ones.
+(built in a temporary folder, then renamed into place; its run.json checks itself, see
+`planecal.study.record`) and as a row into results.csv and results.json (rewritten atomically
+after every run), so an interrupted study loses no finished run and ``resume=True`` runs only
+the missing ones.
+
+A run whose worker or node dies is rerun by the driver (up to `MAX_RETRIES` times, each attempt
+listed in its run.json); a node that dies takes the heavy files of the runs that finished on it,
+and their run.json says so (`planecal.study.nodes`).
 """
 
 from __future__ import annotations
 
 import json
 import os
-import shutil
 import socket
 import sys
 import time
+import warnings
 from pathlib import Path
 
-from planecal.core.atomic import atomic_file, atomic_write_text
+from planecal.core.atomic import atomic_write_text
 from planecal.core.errors import PlanecalError
 from planecal.core.jsonio import input_hash
+from planecal.study.nodes import POLL_S, NodeWatch
+from planecal.study.record import (
+    StudyWarning,
+    mark_heavy_lost,
+    new_record,
+    read_kept,
+    write_run_folder,
+)
 from planecal.study.rows import failed_row, row_from_report, write_results
 from planecal.study.spec import RunConfig, Study
 
@@ -31,13 +44,13 @@ CPUS_PER_RUN = 1
 uses every core, before dispatching), and a round trip is one process too. With
 ``workers_per_run`` N, a campaign reserves N CPUs and plays its contacts on N processes."""
 MAX_RETRIES = 2
-"""Retries of a run whose worker died (killed, out of memory, node lost); an exception in the
-run is not retried: it becomes an error row."""
+"""Reruns of a run whose worker died (killed, out of memory, node lost), by the driver, which
+lists each lost attempt in the run's run.json; an exception in the run is not retried: it
+becomes an error row. A run lost more often is a ``lost`` row (``--resume`` runs it again)."""
 RAY_MISSING = (
     "planecal study needs Ray: pip install -e '.[cluster]' in the planecal checkout "
     "(or pip install 'ray>=2.61,<3')"
 )
-RUN_FILE = "run.json"
 
 
 def import_ray():
@@ -82,9 +95,10 @@ def run_study(
     out = Path(out)
     runs = study.runs()
     _claim(out, study, resume)
-    done = _finished_rows(out, runs) if resume else {}
-    todo = [r for r in runs if r.run_id not in done]
-    rows = dict(done)
+    kept = _kept_records(out, runs) if resume else {}
+    todo = [r for r in runs if r.run_id not in kept]
+    rows = {k: rec["row"] for k, rec in kept.items()}
+    heavy = {k: rec.get("heavy_files") or {} for k, rec in kept.items()}
     grid_keys = list(study.grid)
     write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
     address = address or os.environ.get("RAY_ADDRESS") or None
@@ -98,6 +112,7 @@ def run_study(
                 out,
                 todo,
                 rows,
+                heavy,
                 runs,
                 grid_keys,
                 pool,
@@ -112,7 +127,8 @@ def run_study(
     from planecal.study.report import write_study_report
 
     final = [rows[r.run_id] for r in runs]
-    write_study_report(out, study, final)
+    lost_files = [r.run_id for r in runs if heavy.get(r.run_id, {}).get("state") == "lost"]
+    write_study_report(out, study, final, heavy_lost=lost_files)
     return final
 
 
@@ -149,16 +165,14 @@ def _claim(out: Path, study: Study, resume: bool) -> None:
     )
 
 
-def _finished_rows(out: Path, runs: list[RunConfig]) -> dict[str, dict]:
-    """Rows of the runs already finished (status ok) with the same inputs."""
-    rows = {}
+def _kept_records(out: Path, runs: list[RunConfig]) -> dict[str, dict]:
+    """Records of the runs already finished (status ok) with the same inputs, whole."""
+    kept = {}
     for r in runs:
-        p = out / "runs" / r.run_id / RUN_FILE
-        if p.is_file():
-            rec = json.loads(p.read_text())
-            if rec.get("fingerprint") == r.fingerprint() and rec["row"]["status"] == "ok":
-                rows[r.run_id] = rec["row"]
-    return rows
+        rec = read_kept(out, r)
+        if rec is not None:
+            kept[r.run_id] = rec
+    return kept
 
 
 def _pool_for(study: Study, out: Path) -> dict | None:
@@ -227,6 +241,7 @@ def _dispatch(
     out,
     todo,
     rows,
+    heavy,
     runs,
     grid_keys,
     pool,
@@ -236,19 +251,24 @@ def _dispatch(
     address,
     workers_per_run=CPUS_PER_RUN,
 ) -> None:
+    """Run ``todo`` as Ray tasks, at most ``max_parallel`` at once; store each as it finishes
+    (into ``rows`` and ``heavy``: run id -> its record's heavy_files), rerun lost ones, and
+    mark the heavy files of runs whose node died."""
     from tqdm import tqdm
 
     from planecal.study.worker import execute_run
 
     cpus = workers_per_run if study.kind == "campaign" else CPUS_PER_RUN
-    task = ray.remote(execute_run).options(
-        num_cpus=cpus, max_retries=MAX_RETRIES, retry_exceptions=False
-    )
+    # no retries by Ray: the driver reruns a lost run itself, and so knows and records it
+    task = ray.remote(execute_run).options(num_cpus=cpus, max_retries=0, retry_exceptions=False)
     pool_ref = ray.put(pool) if pool is not None else None
     key = study_key(out, study)
     limit = max_parallel or len(todo)
     pending: dict = {}  # Ray ObjectRef -> (RunConfig, start time [s])
     waiting = list(todo)
+    attempts: dict[str, list[dict]] = {}  # run id -> its lost attempts so far
+    nodes = NodeWatch(ray)
+    _node_deaths(out, nodes.poll(), heavy, known=True)  # resumed: nodes that died since
     failures = sum(r["status"] != "ok" for r in rows.values())
     where = address or "local Ray"
     bar = tqdm(
@@ -278,7 +298,10 @@ def _dispatch(
                     "workers": cpus,
                 }
                 pending[task.remote(job, pool_ref)] = (spec, time.time())
-            ready, _ = ray.wait(list(pending), num_returns=1)
+            ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
+            _node_deaths(out, nodes.poll(every_s=POLL_S), heavy)
+            if not ready:
+                continue
             ref = ready[0]
             spec, started = pending.pop(ref)
             try:
@@ -290,8 +313,22 @@ def _dispatch(
                     "worker": None,
                     "seconds": time.time() - started,
                 }
-            row = _store(out, spec, result, grid_keys)
-            rows[spec.run_id] = row
+                nodes.suspect(e)
+                tried = attempts.setdefault(spec.run_id, [])
+                if result["status"] == "lost" and len(tried) < MAX_RETRIES:
+                    tried.append({k: result[k] for k in ("status", "error", "seconds")})
+                    warnings.warn(
+                        f"run {spec.run_id} lost its worker ({type(e).__name__}); rerunning "
+                        f"it (attempt {len(tried) + 1} of {MAX_RETRIES + 1})",
+                        StudyWarning,
+                        stacklevel=1,
+                    )
+                    waiting.insert(0, spec)
+                    continue
+            row, rec = _store(out, spec, result, grid_keys, attempts.get(spec.run_id, []))
+            rows[spec.run_id], heavy[spec.run_id] = row, rec["heavy_files"]
+            if rec["heavy_files"].get("node_id") in nodes.dead:  # died before its result came
+                _node_deaths(out, [rec["heavy_files"]["node_id"]], heavy, known=True)
             failures += row["status"] != "ok"
             write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
             bar.set_postfix_str(f"failed {failures}")
@@ -307,8 +344,39 @@ def _dispatch(
                     file=sys.stderr,
                     flush=True,
                 )
+        _node_deaths(out, nodes.settle(), heavy)
     finally:
         bar.close()
+
+
+def _node_deaths(out: Path, dead: list[str], heavy: dict[str, dict], known=False) -> None:
+    """Mark lost, in their run.json, the heavy files of the finished runs on the ``dead``
+    nodes (``heavy``: run id -> its record's heavy_files, updated); a warning per node, but
+    for ``known`` deaths (before this driver joined) only where runs had files on it."""
+    for node in dead:
+        marked = [
+            k
+            for k, h in list(heavy.items())
+            if h.get("state") == "on_node"
+            and h.get("node_id") == node
+            and mark_heavy_lost(out, k, node)
+        ]
+        for k in marked:
+            heavy[k] = {**heavy[k], "state": "lost"}
+        if known and not marked:
+            continue
+        some = ", ".join(marked[:3]) + (", ..." if len(marked) > 3 else "")
+        warnings.warn(
+            f"Ray node {node} died; "
+            + (
+                f"the heavy files of {len(marked)} finished run(s) were on it ({some}): "
+                "their run.json says they are lost"
+                if marked
+                else "no finished run of this study had files on it"
+            ),
+            StudyWarning,
+            stacklevel=1,
+        )
 
 
 def _status_of(ray, e: Exception) -> str:
@@ -319,37 +387,14 @@ def _status_of(ray, e: Exception) -> str:
     return "lost" if isinstance(e, lost) else "error"
 
 
-def _store(out: Path, spec: RunConfig, result: dict, grid_keys) -> dict:
-    """Write one run's folder atomically (built beside, then renamed) and return its row."""
+def _store(
+    out: Path, spec: RunConfig, result: dict, grid_keys, attempts: list[dict]
+) -> tuple[dict, dict]:
+    """Write one run's folder and record (`planecal.study.record`); its row and record."""
     if result["status"] == "ok":
         row = row_from_report(spec.run_id, result["report"], grid_keys)
     else:
         row = failed_row(spec.run_id, spec.seed, result["status"], result["error"], spec.overrides)
-    final = out / "runs" / spec.run_id
-    tmp = out / "runs" / f".{spec.run_id}.partial"
-    shutil.rmtree(tmp, ignore_errors=True)
-    for rel, data in result.get("files", {}).items():
-        with atomic_file(tmp / rel) as f:
-            f.write(data)
-    record = {
-        "run_id": spec.run_id,
-        "seed": spec.seed,
-        "overrides": spec.overrides,
-        "fingerprint": spec.fingerprint(),
-        "row": row,
-        "worker": result.get("worker"),
-        "task_seconds": result.get("seconds"),
-        "finished_at": time.time(),
-        "traceback": result.get("traceback"),
-    }
-    with atomic_file(tmp / RUN_FILE, "w") as f:
-        json.dump(record, f, indent=1)
-    if final.exists():
-        old = out / "runs" / f".{spec.run_id}.old"
-        shutil.rmtree(old, ignore_errors=True)
-        final.rename(old)
-        tmp.rename(final)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        tmp.rename(final)
-    return row
+    record = new_record(spec, row, result, attempts)
+    write_run_folder(out, record, result.get("files", {}))
+    return row, record

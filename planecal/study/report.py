@@ -59,8 +59,11 @@ def _spread(x: np.ndarray) -> str:
     return f"{num(np.median(x), '.3g')} [{num(x.min(), '.3g')}, {num(x.max(), '.3g')}]"
 
 
-def write_study_report(out: Path, study: Study, rows: list[dict]) -> Path:
-    """report.md and figures/ in ``out`` from the rows (errors and lost runs listed apart)."""
+def write_study_report(
+    out: Path, study: Study, rows: list[dict], heavy_lost: list[str] | tuple = ()
+) -> Path:
+    """report.md and figures/ in ``out`` from the rows (errors and lost runs listed apart);
+    ``heavy_lost``: the finished runs whose heavy files died with their node."""
     from planecal.plots.study import nees_figure, ratio_figure, success_time_figure
 
     out = Path(out)
@@ -121,6 +124,15 @@ def write_study_report(out: Path, study: Study, rows: list[dict]) -> Path:
         *(f"- grid `{k}`: {', '.join(map(str, v))}" for k, v in study.grid.items()),
         f"- runs: {len(rows)}; finished {len(ok)}, raised {n_err}, lost {n_lost}",
         "- rows: `results.csv`, `results.json`; each run in `runs/<run_id>/`",
+        *(
+            [
+                f"- heavy files lost with their node: {plural(len(heavy_lost), 'run')} "
+                f"({', '.join(heavy_lost[:5])}{', ...' if len(heavy_lost) > 5 else ''}; "
+                "their rows stand, their `run.json` says so)"
+            ]
+            if heavy_lost
+            else []
+        ),
         "",
     ]
     if judged:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -29,8 +30,13 @@ class RoundtripConfig:
     chains: tuple[str, ...] = field(default=CHAIN_NAMES, metadata=subset_of(CHAIN_NAMES))
 
 
-def run_roundtrip(cfg: RoundtripConfig, seed: int) -> dict:
-    """One round trip; its report (what report.json holds), with the keys rows read."""
+def run_roundtrip(cfg: RoundtripConfig, seed: int, out: Path | None = None) -> dict:
+    """One round trip; its report (what report.json holds), with the keys rows read.
+
+    With ``out``, also writes the run's heavy files there: truth.urdf (the sampled true robot)
+    and calibrated.urdf (the identified one), each with its <side>_contact links, as
+    `planecal roundtrip --out` does (the nominal URDF is the same for every run: left out).
+    """
     from dataclasses import asdict
 
     from planecal.calib.estimation.roundtrip import round_trip
@@ -46,6 +52,18 @@ def run_roundtrip(cfg: RoundtripConfig, seed: int) -> dict:
         weighting=cfg.weighting,
     )
     d = rt.to_json_dict()
+    if out is not None:
+        from planecal.models import Bench
+        from planecal.models.urdf import write_urdf
+
+        contact = {s: Bench().contact_in_tool(s) for s in cfg.chains}
+        write_urdf(Path(out) / "truth.urdf", rt.truth, contact, robot_name="talos_truth")
+        write_urdf(
+            Path(out) / "calibrated.urdf",
+            rt.result.errors,
+            contact,
+            robot_name="talos_calibrated",
+        )
     seconds = time.perf_counter() - t0
     n = cfg.train * len(cfg.chains)
     return {

@@ -3,8 +3,9 @@
 No shared filesystem is assumed: the task works in a folder on its own node, returns report.json
 and the light files (report.md, figures, stage records, contact summaries) to the driver, and
 leaves the heavy ones (recording.rrd, the URDFs, the .npz arrays) there unless asked to collect
-them. A run that raises returns its error instead of raising, so the study goes on; only a lost
-worker makes the task fail, and Ray retries it.
+them, and says which (``left_on_node``) and on which Ray node. A run that raises returns its
+error instead of raising, so the study goes on; only a lost worker makes the task fail, and the
+driver reruns it.
 """
 
 from __future__ import annotations
@@ -43,13 +44,20 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     work = worker_root() / job["study_key"] / job["run_id"]
     t0 = time.perf_counter()
-    where = {"node": socket.gethostname(), "dir": str(work), "pid": os.getpid()}
+    where = {
+        "node": socket.gethostname(),
+        "node_id": _ray_node_id(),
+        "dir": str(work),
+        "pid": os.getpid(),
+    }
     try:
         if job["kind"] == "roundtrip":
             from planecal.campaign.workdir import WorkDir
             from planecal.study.roundtrip_run import run_roundtrip
 
-            report = run_roundtrip(job["roundtrip"], job["seed"])
+            shutil.rmtree(work, ignore_errors=True)  # a round trip starts afresh
+            work.mkdir(parents=True)
+            report = run_roundtrip(job["roundtrip"], job["seed"], work)
             WorkDir(work).write_json("report.json", report)
         else:
             from planecal.campaign import run_campaign
@@ -71,29 +79,43 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
             "worker": where,
             "seconds": time.perf_counter() - t0,
         }
-    files = _files(work, job["collect"])
-    if job["collect"]:
+    files, left = _files(work, job["collect"])
+    if not left:
         shutil.rmtree(work, ignore_errors=True)  # all of it is in the driver's folder now
         where["dir"] = None
     return {
         "status": "ok",
         "report": report,
         "files": files,
+        "left_on_node": left,
         "worker": where,
         "seconds": time.perf_counter() - t0,
     }
 
 
-def _files(work: Path, collect: bool) -> dict[str, bytes]:
-    out = {}
+def _ray_node_id() -> str | None:
+    """The Ray node this task runs on (None outside a Ray worker)."""
+    try:
+        import ray
+
+        return ray.get_runtime_context().get_node_id() if ray.is_initialized() else None
+    except ImportError:
+        return None
+
+
+def _files(work: Path, collect: bool) -> tuple[dict[str, bytes], dict[str, int]]:
+    """The files sent back (relative path -> content), and those left here (-> size [B]):
+    the heavy ones unless ``collect``, and any over `MAX_FILE_BYTES`."""
+    sent, left = {}, {}
     for p in sorted(work.rglob("*")):
         if not p.is_file() or p.suffix == ".tmp":
             continue
-        if p.suffix in HEAVY_SUFFIXES and not collect:
-            continue
-        if p.stat().st_size <= MAX_FILE_BYTES:
-            out[str(p.relative_to(work))] = p.read_bytes()
-    return out
+        rel, size = str(p.relative_to(work)), p.stat().st_size
+        if (p.suffix in HEAVY_SUFFIXES and not collect) or size > MAX_FILE_BYTES:
+            left[rel] = size
+        else:
+            sent[rel] = p.read_bytes()
+    return sent, left
 
 
 def _install_pool(scenario, pool: dict) -> None:
