@@ -757,3 +757,169 @@ def test_two_processes_on_one_pool_key_build_it_once(tmp_path):
     assert caches == ["hit", "miss"], outs
     a, b = (load_pool(tmp_path / n / "pool.npz") for n in ("a", "b"))
     assert (a.q == b.q).all()
+
+
+# ---- issue 26 item 4: a damaged study record on `study --resume` -------------------------------
+
+FAULT_STUDY = """\
+name = "faults"
+kind = "roundtrip"
+seeds = [0, 1]
+[roundtrip]
+train = 30
+validation = 2
+chains = ["left"]
+"""
+"""Two one-chain round trips (about 3 s of one core each)."""
+
+
+def _study_env(tmp: Path, ray_tmp: Path) -> dict:
+    """A fresh local Ray of the test's own (never an outer cluster), worker folders in ``tmp``."""
+    env = {k: v for k, v in os.environ.items() if k != "RAY_ADDRESS"}
+    env.update(
+        PLANECAL_CACHE=str(tmp / "cache"),
+        RAY_TMPDIR=str(ray_tmp),
+        OPENBLAS_NUM_THREADS="1",
+        RAY_worker_niceness="0",  # beside other work, Ray's nice-15 workers starve
+    )
+    return env
+
+
+@pytest.fixture(scope="module")
+def finished_study(tmp_path_factory):
+    """(the study file, a finished study folder of it, the env to run more of it in)."""
+    import shutil
+    import tempfile
+
+    pytest.importorskip("ray", reason="the 'cluster' extra (Ray) is part of 'dev'")
+    d = tmp_path_factory.mktemp("study_faults")
+    (d / "faults.toml").write_text(FAULT_STUDY)
+    ray_tmp = Path(tempfile.mkdtemp(prefix="pcrf", dir="/tmp"))  # Unix sockets: a short path
+    env = _study_env(d, ray_tmp)
+    p = subprocess.run(
+        [sys.executable, "-m", "planecal.cli", "study", "faults.toml", "--out", "done", "--quiet"],
+        cwd=d,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert p.returncode == 0, p.stderr[-3000:]
+    yield d / "faults.toml", d / "done", env
+    shutil.rmtree(ray_tmp, ignore_errors=True)
+
+
+def _flip_last_byte(p: Path) -> None:
+    data = p.read_bytes()
+    p.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+
+
+def _edit_record(p: Path, fn) -> None:
+    import json
+
+    rec = json.loads(p.read_text())
+    fn(rec)
+    p.write_text(json.dumps(rec))
+
+
+STUDY_DAMAGE = [
+    ("run.json-truncated", "run.json", lambda p: p.write_bytes(p.read_bytes()[:20])),
+    ("run.json-empty", "run.json", lambda p: p.write_bytes(b"")),
+    ("run.json-random-bytes", "run.json", lambda p: p.write_bytes(os.urandom(300) + b"\xff")),
+    ("run.json-a-list", "run.json", lambda p: p.write_text("[1, 2]")),
+    ("run.json-no-row", "run.json", lambda p: _edit_record(p, lambda r: r.pop("row"))),
+    ("run.json-version", "run.json", lambda p: _edit_record(p, lambda r: r.update(version=99))),
+    ("report.json-truncated", "report.json", lambda p: p.write_bytes(p.read_bytes()[:50])),
+    ("report.json-deleted", "report.json", lambda p: p.unlink()),
+    ("report.json-one-bit", "report.json", _flip_last_byte),
+]
+
+
+@pytest.mark.parametrize(
+    "where, damage", [c[1:] for c in STUDY_DAMAGE], ids=[c[0] for c in STUDY_DAMAGE]
+)
+def test_study_resume_reads_a_damaged_run_record_as_a_run_to_redo(
+    finished_study, tmp_path, where, damage
+):
+    """Each kind of damage to a finished run's folder (its run.json, or a file the record
+    lists): the record is not kept, with one StudyWarning naming the damaged run's run.json
+    and the run it reruns; the untouched run beside it is kept without a word."""
+    import shutil
+    import warnings
+
+    from planecal.study import StudyWarning, load_study
+    from planecal.study.record import read_kept
+
+    study_file, done, _ = finished_study
+    out = tmp_path / "study"
+    shutil.copytree(done, out)
+    damaged, intact = load_study(study_file).runs()
+    damage(out / "runs" / damaged.run_id / where)
+    with pytest.warns(StudyWarning) as caught:
+        assert read_kept(out, damaged) is None
+    text = [str(w.message) for w in caught if w.category is StudyWarning]
+    assert len(text) == 1 and "\n" not in text[0], text
+    assert text[0].startswith(f"{out / 'runs' / damaged.run_id / 'run.json'}: ")
+    assert text[0].endswith(f"; rerunning {damaged.run_id}")
+    if where != "run.json":
+        assert where in text[0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert read_kept(out, intact)["row"]["status"] == "ok"
+
+
+def test_study_resume_rebuilds_a_damaged_study_folder(finished_study, tmp_path):
+    """`planecal study --resume` on a finished study folder: damaged results, report and
+    study.json are rebuilt (no run reruns, Ray not even started); a truncated runs/<id>/run.json
+    (issue 26, item 4: it was a traceback) reruns that run with one warning line naming the
+    file, keeps the other run byte for byte, and gives the rows of the undamaged study."""
+    import json
+    import shutil
+
+    study_file, done, env = finished_study
+    out = tmp_path / "study"
+    shutil.copytree(done, out)
+    first, second = (
+        json.loads((out / "runs" / f"seed={s}" / "run.json").read_text()) for s in (0, 1)
+    )
+    rows = json.loads((done / "results.json").read_text())
+
+    def resume():
+        return subprocess.run(
+            [sys.executable, "-m", "planecal.cli", "study", str(study_file), "--out", str(out)]
+            + ["--resume", "--quiet"],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=900,
+        )
+
+    for name in ("results.json", "results.csv", "study.json"):
+        (out / name).write_bytes((out / name).read_bytes()[:20])
+    (out / "report.md").write_text("")
+    p = resume()
+    assert p.returncode == 0 and p.stderr == "", p.stderr[-3000:]
+    assert json.loads((out / "results.json").read_text()) == rows
+    assert (out / "results.csv").read_text() == (done / "results.csv").read_text()
+    assert json.loads((out / "study.json").read_text())["runs"] == 2
+    assert "runs: 2; finished 2, raised 0, lost 0" in (out / "report.md").read_text()
+    bad = out / "runs" / "seed=0" / "run.json"
+    kept = (out / "runs" / "seed=1" / "run.json").read_bytes()
+    bad.write_bytes(bad.read_bytes()[:20])  # truncate -s 20
+    p = resume()
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "Traceback" not in p.stderr
+    lines = p.stderr.splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(
+        f"planecal study: warning: {bad}: not a readable run record (JSONDecodeError: "
+    )
+    assert lines[0].endswith("; rerunning seed=0")
+    redone = json.loads(bad.read_text())
+    assert redone["finished_at"] > max(first["finished_at"], second["finished_at"])
+    assert (out / "runs" / "seed=1" / "run.json").read_bytes() == kept
+
+    def untimed(rs):
+        return [{k: v for k, v in r.items() if k != "total_s"} for r in rs]
+
+    assert untimed(json.loads((out / "results.json").read_text())) == untimed(rows)
