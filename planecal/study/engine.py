@@ -27,14 +27,8 @@ from pathlib import Path
 from planecal.core.atomic import atomic_write_text
 from planecal.core.errors import PlanecalError
 from planecal.core.jsonio import input_hash
-from planecal.study.nodes import POLL_S, NodeWatch
-from planecal.study.record import (
-    StudyWarning,
-    mark_heavy_lost,
-    new_record,
-    read_kept,
-    write_run_folder,
-)
+from planecal.study.nodes import POLL_S, NodeWatch, node_deaths
+from planecal.study.record import StudyWarning, new_record, read_kept, write_run_folder
 from planecal.study.rows import failed_row, row_from_report, write_results
 from planecal.study.spec import RunConfig, Study
 
@@ -268,7 +262,7 @@ def _dispatch(
     waiting = list(todo)
     attempts: dict[str, list[dict]] = {}  # run id -> its lost attempts so far
     nodes = NodeWatch(ray)
-    _node_deaths(out, nodes.poll(), heavy, known=True)  # resumed: nodes that died since
+    node_deaths(out, nodes.poll(), heavy, known=True)  # resumed: nodes that died since
     failures = sum(r["status"] != "ok" for r in rows.values())
     where = address or "local Ray"
     bar = tqdm(
@@ -299,7 +293,7 @@ def _dispatch(
                 }
                 pending[task.remote(job, pool_ref)] = (spec, time.time())
             ready, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
-            _node_deaths(out, nodes.poll(every_s=POLL_S), heavy)
+            node_deaths(out, nodes.poll(every_s=POLL_S), heavy)
             if not ready:
                 continue
             ref = ready[0]
@@ -328,7 +322,7 @@ def _dispatch(
             row, rec = _store(out, spec, result, grid_keys, attempts.get(spec.run_id, []))
             rows[spec.run_id], heavy[spec.run_id] = row, rec["heavy_files"]
             if rec["heavy_files"].get("node_id") in nodes.dead:  # died before its result came
-                _node_deaths(out, [rec["heavy_files"]["node_id"]], heavy, known=True)
+                node_deaths(out, [rec["heavy_files"]["node_id"]], heavy, known=True)
             failures += row["status"] != "ok"
             write_results(out, [rows[r.run_id] for r in runs if r.run_id in rows], grid_keys)
             bar.set_postfix_str(f"failed {failures}")
@@ -344,39 +338,9 @@ def _dispatch(
                     file=sys.stderr,
                     flush=True,
                 )
-        _node_deaths(out, nodes.settle(), heavy)
+        node_deaths(out, nodes.settle(), heavy)
     finally:
         bar.close()
-
-
-def _node_deaths(out: Path, dead: list[str], heavy: dict[str, dict], known=False) -> None:
-    """Mark lost, in their run.json, the heavy files of the finished runs on the ``dead``
-    nodes (``heavy``: run id -> its record's heavy_files, updated); a warning per node, but
-    for ``known`` deaths (before this driver joined) only where runs had files on it."""
-    for node in dead:
-        marked = [
-            k
-            for k, h in list(heavy.items())
-            if h.get("state") == "on_node"
-            and h.get("node_id") == node
-            and mark_heavy_lost(out, k, node)
-        ]
-        for k in marked:
-            heavy[k] = {**heavy[k], "state": "lost"}
-        if known and not marked:
-            continue
-        some = ", ".join(marked[:3]) + (", ..." if len(marked) > 3 else "")
-        warnings.warn(
-            f"Ray node {node} died; "
-            + (
-                f"the heavy files of {len(marked)} finished run(s) were on it ({some}): "
-                "their run.json says they are lost"
-                if marked
-                else "no finished run of this study had files on it"
-            ),
-            StudyWarning,
-            stacklevel=1,
-        )
 
 
 def _status_of(ray, e: Exception) -> str:

@@ -13,6 +13,10 @@ from __future__ import annotations
 
 import re
 import time
+import warnings
+from pathlib import Path
+
+from planecal.study.record import StudyWarning, mark_heavy_lost
 
 NODE_ID = re.compile(r"node ID: ([0-9a-f]{56})")
 """How Ray 2.x's NodeDiedError names the node (it has no attribute for it)."""
@@ -59,3 +63,33 @@ class NodeWatch:
             time.sleep(0.5)
             new += self.poll()
         return new
+
+
+def node_deaths(out: Path, dead: list[str], heavy: dict[str, dict], known=False) -> None:
+    """Mark lost, in their run.json, the heavy files of the finished runs on the ``dead``
+    nodes (``heavy``: run id -> its record's heavy_files, updated); a warning per node, but
+    for ``known`` deaths (before this driver joined) only where runs had files on it."""
+    for node in dead:
+        marked = [
+            k
+            for k, h in list(heavy.items())
+            if h.get("state") == "on_node"
+            and h.get("node_id") == node
+            and mark_heavy_lost(out, k, node)
+        ]
+        for k in marked:
+            heavy[k] = {**heavy[k], "state": "lost"}
+        if known and not marked:
+            continue
+        some = ", ".join(marked[:3]) + (", ..." if len(marked) > 3 else "")
+        warnings.warn(
+            f"Ray node {node} died; "
+            + (
+                f"the heavy files of {len(marked)} finished run(s) were on it ({some}): "
+                "their run.json says they are lost"
+                if marked
+                else "no finished run of this study had files on it"
+            ),
+            StudyWarning,
+            stacklevel=1,
+        )
