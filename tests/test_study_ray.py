@@ -4,8 +4,9 @@ token authentication on (Ray 2.61's default), ended by its process group's pid.
 The campaign test (the MuJoCo campaign itself through Ray, against standalone campaigns) uses a
 scenario shrunk to the least that still identifies both chains (60 candidates, k at its floor,
 one validation posture per chain, no recording): about 3 minutes of one core per campaign on a
-quiet machine. Engine tests (cluster with token auth, error rows, resume) use the synthetic
-round trip kind, a few seconds a run.
+quiet machine. Engine tests (cluster with token auth, error rows, resume, a node lost
+mid-study on a three-node `ray.cluster_utils.Cluster`) use the synthetic round trip kind, a few
+seconds a run.
 """
 
 from __future__ import annotations
