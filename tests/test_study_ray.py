@@ -442,9 +442,14 @@ def test_a_study_survives_a_lost_node(tmp_path, monkeypatch):
             assert time.time() < deadline, "no worker node held a finished run and a started one"
             done = {k: r["worker"]["node_id"] for k, r in _records(out).items()}
             for node in workers:
-                started = {p.name for p in node_cache[node.node_id].glob("study_runs/*/*")}
+                # computing: its folder is made when the task starts, report.json at its end
+                computing = {
+                    p.name
+                    for p in node_cache[node.node_id].glob("study_runs/*/*")
+                    if not (p / "report.json").exists()
+                }
                 finished_here = sorted(k for k, n in done.items() if n == node.node_id)
-                in_flight = sorted(started - set(done))
+                in_flight = sorted(computing - set(done))
                 if finished_here and in_flight:
                     victim = node
                     break
