@@ -21,7 +21,7 @@ the gripper of a real rig are not part of the robot's error model.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal, get_args
 
 import numpy as np
@@ -65,6 +65,9 @@ class Method:
         noise: "map" only: "contact" or "encoder", the noise that weighs data against prior.
         noise_sigma: "map" only: its standard deviation [m and rad for contact, rad for encoder].
         sigmas: "map" only: prior standard deviations of the robot's parameters.
+        compliance_sigma: "map" only: prior standard deviation [rad/(N m)] of the joint
+            groups' compliances (`planecal.calib.model.loaded`); inf (default) leaves them flat.
+            The hip-flex compliances stay flat either way.
     """
 
     name: MethodName = "map"
@@ -72,6 +75,7 @@ class Method:
     noise: NoiseKind = "contact"
     noise_sigma: float = 0.002
     sigmas: ErrorSigmas = ErrorSigmas()
+    compliance_sigma: float = float("inf")
 
     def __post_init__(self):
         check_choice("method", self.name, MethodName)
@@ -84,12 +88,19 @@ class Method:
         check_choice("noise", self.noise, NoiseKind)
         if not (np.isfinite(self.noise_sigma) and self.noise_sigma > 0):
             raise PlanecalError(f"noise_sigma must be > 0; got {self.noise_sigma}")
+        if not self.compliance_sigma > 0:
+            raise PlanecalError(
+                f"compliance_sigma must be > 0 (inf: flat); got {self.compliance_sigma}"
+            )
 
     @property
     def label(self) -> str:
         """Name for reports and legends (with the noise level for "map")."""
         if self.name == "map":
-            return f"map ({self.noise} noise {self.noise_text})"
+            prior = ""
+            if np.isfinite(self.compliance_sigma):
+                prior = f", compliance prior {self.compliance_sigma:.3g} rad/(N m)"
+            return f"map ({self.noise} noise {self.noise_text}{prior})"
         return self.name if self.weighting == "gls" else f"{self.name} ({self.weighting})"
 
     @property
@@ -119,6 +130,8 @@ class Method:
                     "contact_z_m": self.sigmas.contact_z_m,
                 },
             )
+            if np.isfinite(self.compliance_sigma):
+                d["compliance_sigma_rad_per_nm"] = self.compliance_sigma
         return d
 
 
@@ -143,7 +156,13 @@ def estimate(
     """
     if method.name == "map":
         base = all_parameters(model.space)
-        prior = GaussianPrior.from_error_sigmas(base, method.sigmas, FLAT_PRIOR)
+        sigmas, flat = method.sigmas, FLAT_PRIOR
+        if np.isfinite(method.compliance_sigma):  # the joint groups' compliances get a prior
+            flat = (*(p for p in FLAT_PRIOR if p != "*.compliance"), "*_hip_flex_*.compliance")
+            sigmas = replace(
+                sigmas, overrides=(*sigmas.overrides, ("*.compliance", method.compliance_sigma))
+            )
+        prior = GaussianPrior.from_error_sigmas(base, sigmas, flat)
         return solve(
             build_identification_problem(model, postures, method.noise_model(), "gls", base, prior)
         )

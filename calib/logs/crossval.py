@@ -78,6 +78,7 @@ def cross_validate(
     robot: pin.Model | None = None,
     J_manifold: np.ndarray | None = None,
     progress: Callable[[], None] | None = None,
+    groups: Sequence[str] = (),
 ) -> CrossValidation:
     """K-fold cross-validation of ``method`` on ``train`` (side -> (N, 15) postures [rad]).
 
@@ -91,12 +92,14 @@ def cross_validate(
         J_manifold: `planecal.calib.estimation.estimators.manifold_regressor` shared by the
             folds (computed once from the model fitted to all of ``train`` if None).
         progress: called after each fold's calibration.
+        groups: the compliant joint groups of postures with joint torques
+            (`planecal.calib.logs.log_calibration.nominal_model`).
     """
     if J_manifold is None:
-        J_manifold = manifold_regressor(nominal_model(train, bench, robot)[0], seed=seed)
+        J_manifold = manifold_regressor(nominal_model(train, bench, robot, groups)[0], seed=seed)
     pred: dict[str, list[np.ndarray]] = {s: [] for s in train}
     for fold_train, fold_test in folds(train, k, seed):
-        cal = calibrate(fold_train, method, bench, robot, J_manifold)
+        cal = calibrate(fold_train, method, bench, robot, J_manifold, groups)
         for s, y in cal.measure(fold_test).items():
             pred[s].append(y)
         if progress:
@@ -107,9 +110,9 @@ def cross_validate(
 def noise_candidates(
     grid: Sequence[tuple[NoiseKind, float]] = NOISE_GRID, template: Method | None = None
 ) -> list[Method]:
-    """MAP methods, one per (noise kind, sigma) of ``grid``."""
+    """MAP methods, one per (noise kind, sigma) of ``grid`` (prior sigmas from ``template``)."""
     t = template or Method()
-    return [Method("map", "gls", kind, sigma, t.sigmas) for kind, sigma in grid]
+    return [Method("map", "gls", kind, sigma, t.sigmas, t.compliance_sigma) for kind, sigma in grid]
 
 
 def select_by_cv(
@@ -126,13 +129,15 @@ def select_by_cv(
         candidates: the methods compared (each scored against the "plane" baseline).
         k: number of folds.
         seed: seeds the folds (the same split for every candidate).
-        **kwargs: passed to `cross_validate` (bench, robot, J_manifold, progress).
+        **kwargs: passed to `cross_validate` (bench, robot, J_manifold, progress, groups).
 
     Returns:
         (best method, the baseline's cross-validation, each candidate's), in candidate order.
     """
     if kwargs.get("J_manifold") is None:
-        model = nominal_model(train, kwargs.get("bench"), kwargs.get("robot"))[0]
+        model = nominal_model(
+            train, kwargs.get("bench"), kwargs.get("robot"), kwargs.get("groups", ())
+        )[0]
         kwargs["J_manifold"] = manifold_regressor(model, seed=seed)
     baseline = cross_validate(train, Method("plane"), k, seed, **kwargs)
     cvs = [cross_validate(train, m, k, seed, **kwargs) for m in candidates]

@@ -8,7 +8,7 @@ so each keeps its own plane (and contact) parameters in its own foot frame; the 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,6 +20,7 @@ from planecal.calib.estimation.residuals import residual_stats
 from planecal.calib.logs.plane_fit import PlaneFit, fit_plane
 from planecal.calib.model.elastic import WRENCH_SIZE, ElasticChainModel
 from planecal.calib.model.kinematics import ChainModel
+from planecal.calib.model.loaded import TORQUE_SIZE, LoadedChainModel, joint_groups
 from planecal.calib.model.plane_contact import PlaneContactModel, Postures
 from planecal.models import Bench, load_pinocchio_model
 
@@ -80,13 +81,17 @@ class LogCalibration:
 
 
 def nominal_model(
-    train: Postures, bench: Bench | None = None, robot: pin.Model | None = None
+    train: Postures,
+    bench: Bench | None = None,
+    robot: pin.Model | None = None,
+    groups: Sequence[str] = (),
 ) -> tuple[PlaneContactModel, dict[str, PlaneFit]]:
     """Model whose chains have their planes fitted to ``train``, starting from ``bench``'s.
 
     Postures of 21 columns (joints then ankle wrench) make it elastic
-    (`planecal.calib.model.elastic`, both hip-flex axes per leg); the plane is fitted with the
-    rigid chain (zero compliance) either way."""
+    (`planecal.calib.model.elastic`, both hip-flex axes per leg); of 36 (the joint torques
+    too), loaded (`planecal.calib.model.loaded`, the joint ``groups`` compliant as well). The
+    plane is fitted with the rigid chain (zero compliance) either way."""
     bench = bench or Bench()
     robot = robot if robot is not None else load_pinocchio_model()
     planes: dict[str, PlaneFit] = {}
@@ -96,7 +101,16 @@ def nominal_model(
         guess = ChainModel(side, bench.plane_in_foot(side), contact, robot)
         Q = np.atleast_2d(np.asarray(Q, dtype=float))
         planes[side] = fit_plane(guess, Q[:, :15])
-        if Q.shape[1] == 15 + WRENCH_SIZE:
+        if Q.shape[1] == 15 + WRENCH_SIZE + TORQUE_SIZE:
+            chains[side] = LoadedChainModel(
+                side,
+                planes[side].plane_in_foot,
+                contact,
+                robot,
+                groups=joint_groups(side, [g for g in groups if g != "table"]),
+                table_shape="table" in groups,
+            )
+        elif Q.shape[1] == 15 + WRENCH_SIZE:
             chains[side] = ElasticChainModel(side, planes[side].plane_in_foot, contact, robot)
         else:
             chains[side] = ChainModel(side, planes[side].plane_in_foot, contact, robot)
@@ -109,6 +123,7 @@ def calibrate(
     bench: Bench | None = None,
     robot: pin.Model | None = None,
     J_manifold: np.ndarray | None = None,
+    groups: Sequence[str] = (),
 ) -> LogCalibration:
     """Fit each chain's plane to ``train``, then identify with ``method``.
 
@@ -119,11 +134,12 @@ def calibrate(
         robot: nominal Pinocchio model (default: nominal TALOS).
         J_manifold: `planecal.calib.estimation.estimators.manifold_regressor` to reuse (computed if
         None).
+        groups: the compliant joint groups of postures with joint torques (`nominal_model`).
     """
     bench = bench or Bench()
     method = method or Method()
     train = {s: np.asarray(Q, dtype=float) for s, Q in train.items()}
-    model, planes = nominal_model(train, bench, robot)
+    model, planes = nominal_model(train, bench, robot, groups)
     if J_manifold is None:
         J_manifold = manifold_regressor(model)
     result = estimate(method, model, train, J_manifold)

@@ -67,14 +67,17 @@ class NoiseModel:
 
     def input_variances(self, n_inputs: int) -> np.ndarray:
         """Variance of each posture input: 15 joints [rad^2], then (elastic) 3 forces [N^2]
-        and 3 moments [N^2 m^2]."""
-        if n_inputs not in (15, 21):
+        and 3 moments [N^2 m^2], then (loaded, `planecal.calib.model.loaded`) 15 joint torques,
+        computed from the posture and given no noise of their own."""
+        if n_inputs not in (15, 21, 36):
             raise PlanecalError(
-                f"postures have 15 joints (21 with the ankle wrench); got {n_inputs} inputs"
+                f"postures have 15 joints (21 with the ankle wrench, 36 with the joint torques "
+                f"too); got {n_inputs} inputs"
             )
         v = [self.joint_variance] * 15
-        if n_inputs == 21:
+        if n_inputs >= 21:
             v += [self.wrench_sigma_n**2] * 3 + [self.wrench_sigma_nm**2] * 3
+        v += [0.0] * (n_inputs - 21 if n_inputs > 21 else 0)
         return np.array(v)
 
     def covariances(self, J_q: np.ndarray) -> np.ndarray:

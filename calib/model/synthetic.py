@@ -39,6 +39,8 @@ def contact_postures(
         Q = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), size=(batch, len(lo)))
         if true_model.nq > nj:  # elastic: a load per posture, held while the joints move
             Q = np.hstack([Q, synthetic_wrenches(batch, rng)])
+        if true_model.nq > nj + 6:  # loaded: joint torques too
+            Q = np.hstack([Q, synthetic_torques(batch, true_model.nq - nj - 6, rng)])
         tries += batch
         Q = project_onto_contact(true_model, theta_true, Q, tol)
         y = true_model.measure(Q, theta_true)
@@ -83,6 +85,13 @@ def synthetic_wrenches(n: int, seed: int | np.random.Generator = 0) -> np.ndarra
     W = rng.normal(0.0, 1.0, size=(n, 6)) * np.array([20.0, 20.0, 0.0, 15.0, 15.0, 5.0])
     W[:, 2] = rng.uniform(250.0, 650.0, size=n)
     return W
+
+
+def synthetic_torques(n: int, size: int = 15, seed: int | np.random.Generator = 0) -> np.ndarray:
+    """(n, size) joint torques [N m] of a standing TALOS's magnitudes (std 30 N m, the spread of
+    its leg and torso torques at the real logs' postures), random like `synthetic_wrenches`."""
+    rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+    return rng.normal(0.0, 30.0, size=(n, size))
 
 
 def encoder_readings(
