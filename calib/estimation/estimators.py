@@ -49,7 +49,7 @@ METHOD_NAMES: tuple[str, ...] = get_args(MethodName)
 NoiseKind = Literal["contact", "encoder"]
 """The noise that weighs the data against the prior in "map"."""
 NOISE_KINDS: tuple[str, ...] = get_args(NoiseKind)
-FLAT_PRIOR = ("*_plane.*", "*_contact.roll", "*_contact.pitch", "*.compliance")
+FLAT_PRIOR: tuple[str, ...] = ("*_plane.*", "*_contact.roll", "*_contact.pitch", "*.compliance")
 """Parameters of the rig, not of the robot: no prior (the contact height keeps one, since only
 its sum with the plane height is observable); nor on an elastic model's compliances, which the
 error model says nothing of."""

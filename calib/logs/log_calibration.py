@@ -107,8 +107,7 @@ def nominal_model(
                 planes[side].plane_in_foot,
                 contact,
                 robot,
-                groups=joint_groups(side, [g for g in groups if g != "table"]),
-                table_shape="table" in groups,
+                groups=joint_groups(side, groups),
             )
         elif Q.shape[1] == 15 + WRENCH_SIZE:
             chains[side] = ElasticChainModel(side, planes[side].plane_in_foot, contact, robot)

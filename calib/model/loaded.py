@@ -114,11 +114,9 @@ class LoadedChainModel(ElasticChainModel):
         axes: Sequence[CompliantAxis] | None = None,
         groups: Sequence[JointGroup] = (),
         gravity_in_foot: Sequence[float] = (0.0, 0.0, -9.81),
-        table_shape: bool = False,
     ):
         chain = get_chain(side)
         self.groups = tuple(groups)
-        self.table_shape = table_shape
         for kind in GROUP_KINDS:
             joints = [j for g in self.groups if g.kind == kind for j in g.joints]
             outside = [j for j in joints if j not in chain.joints]
@@ -135,16 +133,9 @@ class LoadedChainModel(ElasticChainModel):
         return tuple(g.parameter for g in self.groups)
 
     @property
-    def shape_names(self) -> tuple[str, ...]:
-        """The table's curvatures [1/m] (x^2, y^2, x y in the plane frame), if estimated."""
-        if not self.table_shape:
-            return ()
-        return tuple(f"{self.chain.side}_table_{c}.compliance" for c in ("xx", "yy", "xy"))
-
-    @property
     def compliance_names(self) -> tuple[str, ...]:
         """Hip-flex compliances, then the joint groups' parameters."""
-        return tuple(a.parameter for a in self.axes) + self.group_names + self.shape_names
+        return tuple(a.parameter for a in self.axes) + self.group_names
 
     @property
     def nq(self) -> int:
@@ -155,8 +146,7 @@ class LoadedChainModel(ElasticChainModel):
         ch = self.chain
         n_e = 108 + len(self.axes)
         u = ca.SX.sym("u", self.nq)
-        n_g = len(self.groups)
-        th = ca.SX.sym("theta", n_e + n_g + len(self.shape_names))
+        th = ca.SX.sym("theta", n_e + len(self.groups))
         q, tau = u[:15], u[21:36]
         dq = ca.SX.zeros(15)
         for k, g in enumerate(self.groups):
@@ -167,8 +157,6 @@ class LoadedChainModel(ElasticChainModel):
         th_e = th[:n_e]
         R_fb, p_fb, d = self._leg(u_link, th_e, None)
         y, T = self._upper(u_link, th_e, R_fb, p_fb)
-        if self.table_shape:
-            y = self._on_shape(y, T, th[105:108], th[n_e + n_g : n_e + n_g + 3])
         self._fk = ca.Function("fk_" + ch.side, [u, th], [T], ["q", "theta"], ["T_foot_contact"])
         self._f = ca.Function("f_" + ch.side, [u, th], [y], ["q", "theta"], ["y"])
         self._fj = ca.Function(
@@ -190,21 +178,6 @@ class LoadedChainModel(ElasticChainModel):
             [T_given],
             ["q", "theta", "deflection"],
             ["T_foot_contact"],
-        )
-
-    def _on_shape(self, y, T, pl, k):
-        """Measurement against a curved table h = kxx x^2 + kyy y^2 + kxy x y (plane frame)."""
-        from planecal.models.lie import ca_rot_axis
-
-        P = self.plane_in_foot
-        R_fp = ca.DM(P[:3, :3]) @ ca_rot_axis(0, pl[1]) @ ca_rot_axis(1, pl[2])
-        p_fp = ca.DM(P[:3, 3]) + ca.DM(P[:3, :3]) @ ca.vertcat(0, 0, pl[0])
-        R_pc = R_fp.T @ T[:3, :3]
-        p = R_fp.T @ (T[:3, 3] - p_fp)
-        h = k[0] * p[0] ** 2 + k[1] * p[1] ** 2 + k[2] * p[0] * p[1]
-        grad = ca.vertcat(2 * k[0] * p[0] + k[2] * p[1], 2 * k[1] * p[1] + k[2] * p[0])
-        return ca.vertcat(
-            y[0] - h, y[1] - ca.dot(grad, R_pc[0:2, 1]), y[2] + ca.dot(grad, R_pc[0:2, 0])
         )
 
     def _layout(self) -> str:

@@ -50,9 +50,7 @@ CANDIDATES = [
     ("+ legs torso arm, 30 N", 30.0, ("legs", "torso", "arm"), np.inf),
     ("+ legs torso arm, 0 N", 0.0, ("legs", "torso", "arm"), np.inf),
     ("+ legs torso arm, 60 N", 60.0, ("legs", "torso", "arm"), np.inf),
-    ("elastic + table shape, 0 N", 0.0, ("table",), np.inf),
-    ("elastic + table shape, 30 N", 30.0, ("table",), np.inf),
-    ("+ legs + table shape, 30 N", 30.0, ("legs", "table"), np.inf),
+    ("per joint, prior 1/3e3", 30.0, ("joints",), 1 / 3e3),
     ("per joint, prior 1/1e4", 30.0, ("joints",), 1e-4),
     ("per joint, prior 1/3e4", 30.0, ("joints",), 1 / 3e4),
     ("per joint, prior 1/1e5", 30.0, ("joints",), 1e-5),
@@ -76,81 +74,100 @@ def gravity_postures(side: str, path: Path, robot) -> np.ndarray:
     return np.hstack([Q, gravity_ankle_wrenches(robot, Qf)[side]])
 
 
-def run_candidate(side, train, val, groups, prior, seed=0):
-    """CV-chosen noise, then the fit on all of ``train``; scores and held-out RMS."""
+def run_candidate(train: dict, val: dict, groups, prior, seed=0) -> dict:
+    """CV-chosen noise, then the fit on all of ``train`` (side -> postures, one or both
+    chains: the torso shared); per side its scores and held-out RMS."""
     bench = Bench()
     groups = groups or ()
-    J = manifold_regressor(nominal_model({side: train}, bench, None, groups)[0], seed=seed)
+    J = manifold_regressor(nominal_model(train, bench, None, groups)[0], seed=seed)
     cands = noise_candidates(NOISE_GRID, Method(compliance_sigma=prior))
     best, baseline, cvs = select_by_cv(
-        {side: train}, cands, 5, seed, bench=bench, J_manifold=J, groups=groups
+        train, cands, 5, seed, bench=bench, J_manifold=J, groups=groups
     )
     i = cands.index(best)
-    cal = calibrate({side: train}, best, bench, None, J, groups)
-    held = cal.residuals({side: val})[side]["after"]["rms"]
-    tr = cal.result.residuals_after[side]["rms"]
+    cal = calibrate(train, best, bench, None, J, groups)
     std = dict(zip(cal.result.base.names, cal.result.std))
     comp = {n: (c, std.get(n, float("nan"))) for n, c in cal.result.compliance.items()}
-    z = 1e3 * cal.measure({side: val})[side][:, 0]
-    loo = z - (z.sum() - z) / (len(z) - 1)  # table height re-registered on the other touches
-    return {
-        "held_out_z_std_mm": float(z.std()),
-        "held_out_z_loo_reregistered_mm": float(np.sqrt(np.mean(loo**2))),
-        "held_out_z_mm_each": z.tolist(),
-        "noise": best.label,
-        "cv_score": cvs[i].score(baseline),
-        "cv_z_mm": cvs[i].stats[side]["rms"]["z_mm"],
-        "train": tr,
-        "held_out": held,
-        "held_out_mean_z_mm": cal.residuals({side: val})[side]["after"]["mean"]["z_mm"],
-        "compliance": comp,
-    }
+    held, y = cal.residuals(val), cal.measure(val)
+    out = {}
+    for side in train:
+        z = 1e3 * y[side][:, 0]
+        loo = z - (z.sum() - z) / (len(z) - 1)  # table height re-registered on the other touches
+        out[side] = {
+            "held_out_z_std_mm": float(z.std()),
+            "held_out_z_loo_reregistered_mm": float(np.sqrt(np.mean(loo**2))),
+            "held_out_z_mm_each": z.tolist(),
+            "noise": best.label,
+            "cv_score": cvs[i].score(baseline),
+            "cv_z_mm": cvs[i].stats[side]["rms"]["z_mm"],
+            "train": cal.result.residuals_after[side]["rms"],
+            "held_out": held[side]["after"]["rms"],
+            "held_out_mean_z_mm": held[side]["after"]["mean"]["z_mm"],
+            "compliance": comp,
+        }
+    return out
+
+
+def load(side, which, robot, normal, force, groups) -> np.ndarray:
+    """The postures of ``<side>_<which>.csv`` as candidate (force, groups) needs them."""
+    path = reference_logs_dir() / f"{side}_{which}.csv"
+    if force is None and groups is not None:  # today's elastic: gravity rule
+        return gravity_postures(side, path, robot)
+    U = postures(side, path, robot, normal, force)
+    return U[:, :21] if groups == () and U.shape[1] == 36 else U
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--chains", nargs="+", default=["left", "right"])
+    ap.add_argument("--together", action="store_true", help="the chains in one fit (torso shared)")
     ap.add_argument("--only", nargs="*", type=int, help="candidate indices")
+    ap.add_argument("--seed", type=int, default=0, help="seeds the folds (and the manifold)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    data = reference_logs_dir()
     robot = load_pinocchio_model()
+    normal = {}
+    for side in args.chains:  # the table normal from the training log alone
+        Q15 = read_chain_postures(
+            [reference_logs_dir() / f"{side}_train.csv"], [side], LIMIT_TOLERANCE_RAD
+        )[side]
+        normal[side] = nominal_model({side: Q15})[1][side].plane_in_foot[:3, 2]
+    fits = [tuple(args.chains)] if args.together else [(s,) for s in args.chains]
     rows = []
-    for side in args.chains:
-        tr_path, va_path = data / f"{side}_train.csv", data / f"{side}_validation.csv"
-        Q15 = read_chain_postures([tr_path], [side], LIMIT_TOLERANCE_RAD)[side]
-        normal = nominal_model({side: Q15})[1][side].plane_in_foot[:3, 2]  # training only
+    for sides in fits:
         for k, (label, force, groups, prior) in enumerate(CANDIDATES):
             if args.only and k not in args.only:
                 continue
             t0 = time.process_time()
-            if force is None and groups is not None:  # today's elastic: gravity rule
-                train, val = (gravity_postures(side, p, robot) for p in (tr_path, va_path))
-            else:
-                train = postures(side, tr_path, robot, normal, force)
-                val = postures(side, va_path, robot, normal, force)
-                if groups == () and train.shape[1] == 36:
-                    train, val = train[:, :21], val[:, :21]
-            r = run_candidate(side, train, val, groups, prior)
-            r.update(chain=side, model=label, cpu_s=time.process_time() - t0)
-            rows.append(r)
-            h, t = r["held_out"], r["train"]
-            comp = ", ".join(
-                f"{n.split('.')[0]} k={1 / c:.0f}" + (f" ({c / s:+.1f} sd)" if s > 0 else "")
-                if c > 0
-                else f"{n.split('.')[0]} c={c:.2g} ({c / s:+.1f} sd)"
-                for n, (c, s) in r["compliance"].items()
-            )
-            print(
-                f"{side:5} {label:28} cv {r['cv_score']:.3f} cvz {r['cv_z_mm']:5.2f} | "
-                f"train z {t['z_mm']:5.2f} | held z {h['z_mm']:5.2f} roll {h['roll_deg']:.2f} "
-                f"pitch {h['pitch_deg']:.2f} mean {r['held_out_mean_z_mm']:+.1f} "
-                f"std {r['held_out_z_std_mm']:.2f} loo {r['held_out_z_loo_reregistered_mm']:.2f} | "
-                f"{r['noise']} | {r['cpu_s']:.0f} s | {comp}",
-                flush=True,
-            )
+            train = {s: load(s, "train", robot, normal[s], force, groups) for s in sides}
+            val = {s: load(s, "validation", robot, normal[s], force, groups) for s in sides}
+            res = run_candidate(train, val, groups, prior, args.seed)
+            cpu = time.process_time() - t0
+            for side, r in res.items():
+                r.update(chain=side, fit="+".join(sides), model=label, seed=args.seed, cpu_s=cpu)
+                rows.append(r)
+                print_row(r)
     if args.json:
         args.json.write_text(dumps(rows))
+
+
+def print_row(r: dict) -> None:
+    """One line per chain and candidate."""
+    h, t = r["held_out"], r["train"]
+    comp = ", ".join(
+        f"{n.split('.')[0]} k={1 / c:.0f}" + (f" ({c / s:+.1f} sd)" if s > 0 else "")
+        if c > 0
+        else f"{n.split('.')[0]} c={c:.2g} ({c / s:+.1f} sd)"
+        for n, (c, s) in r["compliance"].items()
+    )
+    print(
+        f"{r['fit']:10} {r['chain']:5} {r['model']:28} cv {r['cv_score']:.3f} "
+        f"cvz {r['cv_z_mm']:5.2f} | train z {t['z_mm']:5.2f} | held z {h['z_mm']:5.2f} "
+        f"roll {h['roll_deg']:.2f} pitch {h['pitch_deg']:.2f} mean "
+        f"{r['held_out_mean_z_mm']:+.1f} std {r['held_out_z_std_mm']:.2f} loo "
+        f"{r['held_out_z_loo_reregistered_mm']:.2f} | {r['noise']} | {r['cpu_s']:.0f} s | {comp}",
+        flush=True,
+    )
 
 
 if __name__ == "__main__":
