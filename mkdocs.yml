@@ -71,6 +71,7 @@ nav:
       - Identification, NEES and the covariance bootstrap: results/covariance.md
       - Hip flexibility (elastic model): results/elastic.md
       - Real TALOS logs: results/real-logs.md
+      - Real logs, what else they identify: results/real-logs-loads.md
       - Seeds study: results/seeds.md
       - Noise study: results/noise.md
       - Timings and benchmarks: results/timings.md

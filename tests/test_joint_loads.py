@@ -194,3 +194,76 @@ def test_synthetic_torques_have_the_logs_spread():
     T = synthetic_torques(4000, 15, 0)
     assert T.shape == (4000, 15)
     assert 28 < T.std() < 32
+
+
+def _loaded_logs(tmp_path, side, theta, groups, n, seed):
+    """Logs of exact contacts of a loaded truth whose torques are the ones ``planecal identify
+    --model loaded`` computes from the written logs (the other joints at 0, the table normal
+    fitted to the logs): projected onto the true contact manifold with the torques held, the
+    torques recomputed, five times."""
+    from conftest import write_talos_log
+
+    from planecal.calib.logs.joint_log import read_chain_postures
+    from planecal.calib.logs.loaded_logs import table_normals, with_static_loads
+    from planecal.calib.model.synthetic import project_onto_contact
+
+    robot, bench = load_pinocchio_model(), Bench()
+    truth = _loaded(side, groups, robot)
+    rigid = contact_postures(truth, np.r_[theta[:108], np.zeros(truth.ntheta - 108)], n, seed)
+    Q = rigid[:, :15]
+
+    def loads(Q):
+        path = write_talos_log(tmp_path / "log.csv", side, Q)
+        Q15 = read_chain_postures([path], [side], 1e-3)
+        return with_static_loads(Q15, [path], table_normals(Q15, bench), 30.0, bench)[side]
+
+    for _ in range(5):
+        Q = project_onto_contact(truth, theta, loads(Q), 1e-14)[:, :15]
+    return Q, np.abs(truth.measure(loads(Q), theta)).max()
+
+
+def test_identify_loaded_recovers_an_injected_torso_compliance_from_synthetic_logs(tmp_path):
+    """``planecal identify --model loaded`` on exact contacts of a truth with geometric errors,
+    hips 3000 / 9000 N m/rad and a torso of 5000 N m/rad: the cross-validation keeps the torso
+    among its groups (measured: the torso alone, CV score 0.11 against 0.12-0.22), the torso's
+    stiffness is recovered within 5 % and 2 std (measured 5171 +- 403), the hip pitch's within
+    2 %, every other group's
+    compliance is near zero (stiffer than 1e6 N m/rad or negative by as little); the held-out
+    logs are fitted to 0.05 mm. The truth measures its logs to 0.1 mm (their torques are its)."""
+    import json
+
+    from conftest import write_talos_log
+
+    from planecal.calib import ErrorSigmas, GeometricErrors
+    from planecal.cli import main
+
+    side = "left"
+    geo = GeometricErrors.sample(4, ErrorSigmas(), (side,)).chain_theta(side)
+    theta = np.r_[geo, 1 / 3000, 1 / 9000, 1 / 5000]
+    Q, gap = _loaded_logs(tmp_path, side, theta, ("torso",), 40, 12)
+    train = write_talos_log(tmp_path / "train.csv", side, Q[:30])
+    held = write_talos_log(tmp_path / "held.csv", side, Q[30:])
+    args = ["identify", "--chain", side, "--train", train, "--validate", held, "--model"]
+    args += ["loaded", "--cv-folds", "2", "--out", tmp_path / "out" / "cal.urdf", "--json"]
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main([str(a) for a in args]) == 0
+    r = json.loads(buf.getvalue())
+    assert "torso" in r["joint_groups"]
+    comp = {a["name"]: a for a in r["compliance"].values()}
+    torso = comp["torso"]
+    assert torso["estimate_nm_per_rad"] == pytest.approx(5000, rel=0.05)
+    assert abs(torso["estimate_nm_per_rad"] - 5000) < 2 * torso["std_nm_per_rad"]
+    assert comp[f"{side}_hip_flex_y"]["estimate_nm_per_rad"] == pytest.approx(3000, rel=0.02)
+    for name, a in comp.items():
+        if name not in ("torso", f"{side}_hip_flex_y", f"{side}_hip_flex_x"):
+            assert abs(a["compliance_rad_per_nm"]) < 1e-6, name
+    assert r[side]["validation"]["after"]["rms"]["z_mm"] < 0.05
+    assert gap < 1e-4, gap
+    doc = json.loads((tmp_path / "out" / "compliance.json").read_text())
+    assert [a["name"] for a in doc["axes"] if a["kind"] == "joint_group"] == [
+        n for n in comp if not n.startswith(f"{side}_hip_flex")
+    ]

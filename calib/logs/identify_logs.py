@@ -25,6 +25,13 @@ from planecal.calib.logs.joint_log import (
     read_chain_configurations,
     read_chain_postures,
 )
+from planecal.calib.logs.loaded_logs import (
+    CONTACT_FORCE_N,
+    family_fits,
+    select_loaded,
+    table_normals,
+    with_static_loads,
+)
 from planecal.calib.logs.log_calibration import LogCalibration, calibrate, nominal_model
 from planecal.calib.model.compliance_io import compliance_document, write_compliance
 from planecal.calib.model.elastic import with_wrenches
@@ -51,6 +58,7 @@ def identify_from_logs(
     seed: int = 0,
     model: str = "geometric",
     quiet: bool = False,
+    contact_force_n: float = CONTACT_FORCE_N,
 ) -> dict:
     """Calibrate ``chains`` from the ``train`` logs, validate on ``validate``, write the URDF.
 
@@ -70,8 +78,11 @@ def identify_from_logs(
         model: "geometric", or "elastic": both hip-flex compliances of each leg as well
             (`planecal.calib.model.elastic`), the ankle loads from gravity alone (the logs hold
             no force data; rule in `planecal.calib.model.loads`); writes ``compliance.json``
-            beside the URDF.
+            beside the URDF; or "loaded": the elastic model plus the compliance of joint groups
+            under their static torques, groups, prior and noise chosen by cross-validation on
+            ``train`` (`planecal.calib.logs.loaded_logs`; method "map" with noise "cv" only).
         quiet: no progress bar (there is none either when stderr is not a terminal).
+        contact_force_n: "loaded": the hand's normal force on the table [N].
 
     Returns:
         The report: per chain "train" / "validation" / "validation_table_refitted" (each
@@ -80,31 +91,47 @@ def identify_from_logs(
     bench = Bench(
         table=Table(height_m=table_height_m), gripper=Gripper(contact_depth_m=contact_depth_m)
     )
-    check_choice("model", model, ("geometric", "elastic"))
+    check_choice("model", model, ("geometric", "elastic", "loaded"))
+    kind, sigma = noise
+    if model == "loaded" and (method != "map" or kind != "cv"):
+        raise PlanecalError(
+            "--model loaded chooses its joint groups and noise by cross-validation: use "
+            "--method map (the default) without --noise"
+        )
     Q_train = read_chain_postures(train, chains, LIMIT_TOLERANCE_RAD)
     Q_val = read_chain_postures(validate, chains, LIMIT_TOLERANCE_RAD) if validate else None
     if model == "elastic":
         Q_train = _with_gravity_loads(Q_train, train, chains)
         Q_val = _with_gravity_loads(Q_val, validate, chains) if Q_val is not None else None
-    J = manifold_regressor(nominal_model(Q_train, bench)[0], seed=seed)
+    groups: tuple[str, ...] = ()
     selection = None
-    kind, sigma = noise
-    if method != "map":
-        m = Method(method, weighting)
-    elif kind == "cv":
-        m, selection = _select(Q_train, folds, seed, bench, J, quiet)
-    elif sigma is None:
-        raise PlanecalError(f"a {kind} noise for method map needs its sigma")
+    if model == "loaded":
+        normals = table_normals(Q_train, bench)  # the training logs' table
+        Q_train = with_static_loads(Q_train, train, normals, contact_force_n, bench)
+        if Q_val is not None:
+            Q_val = with_static_loads(Q_val, validate, normals, contact_force_n, bench)
+        groups, m, J, selection = _select_loaded(Q_train, folds, seed, bench, quiet)
     else:
-        m = Method("map", "gls", kind, sigma)
-    cal = calibrate(Q_train, m, bench, J_manifold=J)
+        J = manifold_regressor(nominal_model(Q_train, bench)[0], seed=seed)
+        if method != "map":
+            m = Method(method, weighting)
+        elif kind == "cv":
+            m, selection = _select(Q_train, folds, seed, bench, J, quiet)
+        elif sigma is None:
+            raise PlanecalError(f"a {kind} noise for method map needs its sigma")
+        else:
+            m = Method("map", "gls", kind, sigma)
+    cal = calibrate(Q_train, m, bench, J_manifold=J, groups=groups)
     report = _report(cal, Q_train, Q_val, selection)
     out = Path(out)
     report["urdf"] = str(out)
     report["model"] = model
+    if model == "loaded":
+        report["joint_groups"] = list(groups)
+        report["contact_force_n"] = contact_force_n
     with staged_folder(out.parent) as stage:  # the URDF and compliance.json, or neither
         write_urdf(stage / out.name, cal.result.errors, contact_in_tool=cal.contact_in_tool)
-        if model == "elastic":
+        if model in ("elastic", "loaded"):
             std = dict(zip(cal.result.base.names, cal.result.std))
             doc = compliance_document(cal.model, cal.result.compliance, std)
             report["compliance"] = {a["name"]: a for a in doc["axes"]}
@@ -145,6 +172,18 @@ def _with_gravity_loads(Q: dict, paths, chains) -> dict:
     robot = load_pinocchio_model()
     W = gravity_ankle_wrenches(robot, read_chain_configurations(paths, chains, robot))
     return {s: with_wrenches(Q[s], W[s]) for s in Q}
+
+
+def _select_loaded(train, folds, seed, bench, quiet: bool):
+    with tqdm(
+        total=family_fits(min(folds, min(len(q) for q in train.values()))),
+        desc="cross-validation (joint groups)",
+        unit="fit",
+        file=sys.stderr,
+        leave=False,
+        disable=True if quiet else None,
+    ) as bar:
+        return select_loaded(train, folds, seed, bench, bar.update)
 
 
 def _select(train, folds, seed, bench, J, quiet: bool = False) -> tuple[Method, dict]:

@@ -32,6 +32,7 @@ def compliance_document(
 ) -> dict:
     """The content of ``compliance.json``: what the URDF cannot hold (see `write_compliance`)."""
     axes = []
+    seen: set[str] = set()
     for side, cm in model.chains.items():
         for a in getattr(cm, "axes", ()):
             c = float(compliance[a.parameter])
@@ -45,6 +46,21 @@ def compliance_document(
                 **{k: (v if v is None or np.isfinite(v) else None) for k, v in summary.items()},
             }
             axes.append(entry)
+        for g in getattr(cm, "groups", ()):  # a loaded model's joint groups
+            if g.parameter in seen:
+                continue  # the torso's, shared by two chains
+            seen.add(g.parameter)
+            c = float(compliance[g.parameter])
+            summary = stiffness_summary(c, (std or {}).get(g.parameter, float("nan")))
+            axes.append(
+                {
+                    "name": g.name,
+                    "side": side,
+                    "kind": "joint_group",
+                    "joints": list(g.joints),
+                    **{k: (v if v is None or np.isfinite(v) else None) for k, v in summary.items()},
+                }
+            )
     return {
         "format": COMPLIANCE_FORMAT,
         "description": (
@@ -54,7 +70,10 @@ def compliance_document(
             "links' gravity). kind 'hip_flex': a passive rotation about the given axis of the "
             "hip yaw joint's (calibrated) origin frame, inserted before that joint, pelvis-side "
             "axis first (y then x, as Gepetto/flex-joints); kind 'joint': added to the joint's "
-            "own angle. stiffness k = 1/c [N m/rad]."
+            "own angle; kind 'joint_group': each of its joints' link turns by -c * tau from "
+            "what its encoder reads, tau the joint's static torque [N m] (RNEA under gravity, "
+            "the hand's contact force and the floor's reactions, planecal.calib.model."
+            "joint_loads). stiffness k = 1/c [N m/rad]."
         ),
         "axes": axes,
     }

@@ -119,11 +119,22 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--model",
-        choices=("geometric", "elastic"),
+        choices=("geometric", "elastic", "loaded"),
         default="geometric",
-        help="geometric (default), or elastic: the hips' flexibility too (two "
+        help="geometric (default); elastic: the hips' flexibility too (two "
         "compliances per leg, loads from gravity alone: the logs hold no "
-        "forces); writes compliance.json beside the URDF",
+        "forces); loaded: elastic plus the compliance of joint groups under their "
+        "static torques (gravity, the contact force, the floor), the groups chosen "
+        "by cross-validation on the training logs (9x slower); elastic and loaded "
+        "write compliance.json beside the URDF",
+    )
+    p.add_argument(
+        "--contact-force",
+        type=finite_float,
+        default=None,
+        metavar="N",
+        help="--model loaded: the hand's normal force on the table while recording [N] "
+        "(default: 30, LAAS's supervisor)",
     )
     add_quiet_argument(p, "no progress bar (there is none either when stderr is not a terminal)")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -138,6 +149,10 @@ def run(args) -> int:
         raise PlanecalError("--noise applies to --method map only")
     if args.method == "map" and args.weighting != "gls":
         raise PlanecalError("--method map weighs the data by its noise model; drop --weighting")
+    if args.contact_force is not None and args.model != "loaded":
+        raise PlanecalError("--contact-force applies to --model loaded only")
+    if args.contact_force is not None and args.contact_force < 0:
+        raise PlanecalError(f"--contact-force must be >= 0 N; got {args.contact_force:g}")
     report = identify_from_logs(
         chains=args.chains,
         train=args.train,
@@ -151,6 +166,7 @@ def run(args) -> int:
         out=args.out,
         model=args.model,
         quiet=args.quiet,
+        **({} if args.contact_force is None else {"contact_force_n": args.contact_force}),
     )
     if args.json:
         print_json(report)
@@ -201,6 +217,12 @@ def _print_text(r: dict) -> None:
                 f"{d['before']['rms'][k]:8.3f} -> {d['after']['rms'][k]:7.3f}" for k in _COMPONENTS
             ]
             print(f"    {label:<26}" + "".join(f"{x:>20}" for x in cells))
+    if r.get("model") == "loaded":
+        groups = ", ".join(r["joint_groups"]) or "none (the hips alone)"
+        print(
+            f"  joint groups chosen by cross-validation: {groups} (contact force "
+            f"{r['contact_force_n']:g} N)"
+        )
     for name, a in (r.get("compliance") or {}).items():
         k, sk = a["estimate_nm_per_rad"], a["std_nm_per_rad"]
         k_text = "rigid (compliance <= 0)" if k is None else f"{k:.0f} N m/rad"
