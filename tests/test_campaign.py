@@ -229,18 +229,20 @@ def test_the_elastic_model_on_a_rigid_robot_falls_back_to_the_geometric_fit(
     the four hip compliances are consistent with zero (|c| / std < 3, Wald statistic below
     the chi2(4) 1 % threshold), so the estimate is the geometric model's, bit for bit, and the
     validation that follows plans with it (no compliance)."""
-    from planecal.campaign.run import Campaign
-    from planecal.campaign.stages import identification
+    from planecal.campaign.stages import StageContext, identification
+    from planecal.core.errors import PlanecalError
     from planecal.scenario import with_overrides
 
     work = tmp_path / "elastic"
     shutil.copytree(quick_campaign, work)
     sc = with_overrides(load_scenario(QUICK), {"identification.model": "elastic"})
-    c = Campaign(sc, work, resume=True, workers=1)
+    with pytest.raises(PlanecalError, match=r"another scenario .* differs in \[identification\]"):
+        run_campaign(sc, work, resume=True, workers=1)  # campaign.json: not the same campaign
+    ctx = StageContext.of(sc, work, 0, workers=1)  # its stages, run by hand
     for stage in ("truth", "experiment"):  # reused: the same inputs
-        assert c.folder.finished(stage, c.context.keys[stage]) is not None, stage
-    assert c.folder.finished("identification", c.context.keys["identification"]) is None
-    result = identification.run(c.context)
+        assert ctx.folder.finished(stage, ctx.keys[stage]) is not None, stage
+    assert ctx.folder.finished("identification", ctx.keys["identification"]) is None
+    result = identification.run(ctx)
     fit = result.fit
     test = fit.compliance_test
     assert test.dof == 4 and not test.kept and test.statistic < test.threshold
@@ -251,7 +253,7 @@ def test_the_elastic_model_on_a_rigid_robot_falls_back_to_the_geometric_fit(
         p["value"] for p in geometric["result"]["result"]["base_parameters"]
     ]
     assert not (work / "compliance.json").exists()
-    assert identification.belief_compliance(sc, c.context.bench, result) is None
+    assert identification.belief_compliance(sc, ctx.bench, result) is None
 
 
 def test_contacts_were_played_on_two_worker_processes(quick_campaign):

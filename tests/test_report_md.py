@@ -12,10 +12,12 @@ import numpy as np
 import pytest
 from scipy import stats
 
+from planecal.campaign.folder import CampaignFolder
 from planecal.campaign.report.figures import FIGURES
 from planecal.campaign.report.markdown import MISSING
 from planecal.campaign.report.report_md import headline, write_report_md
 from planecal.campaign.report.validation_sections import VALIDATION_ROWS, validation_section
+from planecal.campaign.workdir import WorkDir
 
 _IMAGE = re.compile(r"!\[[^\]]*\]\(([^)]+)\)")
 
@@ -193,10 +195,10 @@ def test_report_of_a_partial_campaign_says_what_is_missing(quick_campaign, tmp_p
         "rms": None,
     }
     (folder / "report.json").write_text(json.dumps(rep))
-    stage = json.loads((folder / "stages" / "validation.json").read_text())
+    stage = CampaignFolder(folder).stage_record("validation")
     for p in stage["result"]["touch"]["postures"]:
         p["calibrated"] = {"ok": False, "reason": "unreachable", "detail": "test"}
-    (folder / "stages" / "validation.json").write_text(json.dumps(stage))
+    WorkDir(folder).finish("validation", stage.pop("key"), stage)  # sealed, as a stage writes
     text = write_report_md(folder).read_text()
     assert "No validation posture succeeded with the calibrated model" in text
     assert "DETMAX did not run" in text and "No contact was rejected" in text

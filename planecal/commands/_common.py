@@ -11,7 +11,7 @@ import argparse
 import contextlib
 import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -220,29 +220,46 @@ def print_json(obj) -> None:
     sys.stdout.write(dumps(obj) + "\n")
 
 
-@contextlib.contextmanager
-def progress_bars(quiet: bool, unit: Callable[[str, int | None], str]):
-    """``progress(stage, total) -> tick(label)``: one tqdm bar per stage on stderr, each closed
-    when the next opens and the last when the block ends; ``unit(stage, total)`` names what a
-    tick counts. Off with ``--quiet``, and when stderr is not a terminal (``disable=None``)."""
-    from tqdm import tqdm
+class Progress:
+    """``progress(stage, total) -> tick(label)`` (`planecal.campaign.Progress`) on stderr: a
+    tqdm bar per stage on a terminal, each closed when the next opens; elsewhere (a log file, a
+    pipe) a line as each opens, then a line per tick of a bar without a total and per 10 % of
+    one with a total. `note` prints a line off a terminal only (the bars say it on one).
+    ``--quiet``: nothing."""
 
-    bars: list[tqdm] = []
+    def __init__(self, quiet: bool, unit: Callable[[str, int | None], str], prefix: str):
+        self.quiet, self.unit, self.prefix = quiet, unit, prefix
+        self.lines = not quiet and not sys.stderr.isatty()
+        self.bars: list = []
 
-    def make(stage: str, total: int | None) -> Callable[[str], None]:
-        for b in bars:
+    def note(self, text: str) -> None:
+        """One line (off a terminal, not quiet)."""
+        if self.lines:
+            print(f"{self.prefix}: {text}", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        """Close the open bar, if any."""
+        for b in self.bars:
             b.close()
-        bars.clear()
+        self.bars.clear()
+
+    def __call__(self, stage: str, total: int | None) -> Callable[[str], None]:
+        self.close()
+        unit = self.unit(stage, total)
+        if self.lines:
+            return self._lines(stage, total, unit)
+        from tqdm import tqdm
+
         bar = tqdm(
             total=total,
             desc=stage,
-            unit=unit(stage, total),
+            unit=unit,
             file=sys.stderr,
-            disable=quiet or None,
+            disable=self.quiet or None,
             dynamic_ncols=True,
             leave=False,
         )
-        bars.append(bar)
+        self.bars.append(bar)
 
         def tick(label: str) -> None:
             bar.set_postfix_str(label, refresh=False)
@@ -250,8 +267,30 @@ def progress_bars(quiet: bool, unit: Callable[[str, int | None], str]):
 
         return tick
 
+    def _lines(self, stage: str, total: int | None, unit: str) -> Callable[[str], None]:
+        self.note(stage + (f" ({total} {unit}s)" if total else ""))
+        done = [0]
+        step = max(1, -(-total // 10)) if total else 1
+
+        def tick(label: str) -> None:
+            done[0] += 1
+            n = done[0]
+            if total and (n % step == 0 or n == total):
+                self.note(f"{stage}: {n}/{total} {unit}s ({100 * n / total:.0f} %), {label}")
+            elif not total:
+                self.note(f"{stage}: {label}")
+
+        return tick
+
+
+@contextlib.contextmanager
+def progress_bars(
+    quiet: bool, unit: Callable[[str, int | None], str], prefix: str = "planecal"
+) -> Iterator[Progress]:
+    """A `Progress` on stderr for the block (the last bar closed when it ends); ``unit(stage,
+    total)`` names what a tick counts, ``prefix`` starts each line (``planecal campaign``)."""
+    progress = Progress(quiet, unit, prefix)
     try:
-        yield make
+        yield progress
     finally:
-        for b in bars:
-            b.close()
+        progress.close()

@@ -36,7 +36,9 @@ def add_parser(sub) -> None:
     p.add_argument(
         "--resume",
         action="store_true",
-        help="continue in DIR: reuse finished stages and contacts whose inputs are unchanged",
+        help="continue the campaign in DIR (the same scenario and seed, campaign.json): reuse "
+        "its finished stages and contacts that are sound, compute again what is missing or "
+        "corrupt (with a warning naming it); without --resume, DIR must be new or empty",
     )
     p.add_argument(
         "--workers",
@@ -59,7 +61,7 @@ def run(args) -> int:
 
     scenario = load_scenario(args.scenario)
     unit = lambda stage, total: "step" if total is None else "posture"  # noqa: E731
-    with progress_bars(args.quiet, unit) as progress:
+    with progress_bars(args.quiet, unit, "planecal campaign") as progress:
         report = run_campaign(
             scenario,
             args.out,
@@ -67,6 +69,7 @@ def run(args) -> int:
             resume=args.resume,
             progress=progress,
             workers=args.workers,
+            note=progress.note,
         )
     if args.json:
         print_json(report)

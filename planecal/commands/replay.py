@@ -111,7 +111,7 @@ def run(args) -> int:
     from planecal.replay.run import run_replay
 
     unit = lambda stage, total: "contact" if stage == "contacts" else "fit"  # noqa: E731
-    with progress_bars(args.quiet, unit) as progress:
+    with progress_bars(args.quiet, unit, "planecal replay") as progress:
         doc = run_replay(
             args.scenario,
             args.chain,

@@ -15,6 +15,7 @@ summary (``contacts/<side>_<row>.json``) and its time series (``.npz``).
 
 from __future__ import annotations
 
+import warnings
 from collections import Counter
 from collections.abc import Callable, Iterator
 from typing import cast
@@ -23,6 +24,7 @@ import numpy as np
 
 from planecal.calib.design.pool import Pool
 from planecal.campaign.folder import CampaignFolder
+from planecal.campaign.integrity import CorruptRecord, CorruptWarning
 from planecal.campaign.results import (
     ContactAttempt,
     ContactRecord,
@@ -164,7 +166,7 @@ def _play_batch(
     """The records of ``jobs`` (side, row, rank) in their order: stored ones reused, the others
     played on ``players`` (all queued at once) and written in that order as they come."""
     folder = CampaignFolder(work.root)
-    stored_recs = {(s, r): folder.contact(s, r, key) for s, r, _ in jobs}
+    stored_recs = {(s, r): stored_contact(folder, s, r, key) for s, r, _ in jobs}
     todo = [(s, r) for s, r, _ in jobs if stored_recs[(s, r)] is None]
     played = players.run([("contact", s, r, seed) for s, r in todo])
     for side, row, rank in jobs:
@@ -172,9 +174,20 @@ def _play_batch(
         if rec is None:
             out = next(played)
             rec = out["record"].played(key, rank, n_batch, out["wall_s"], out["worker_pid"])
-            work.write_npz(f"contacts/{rec.stem}.npz", out["arrays"])
-            work.write_json(f"contacts/{rec.stem}.json", rec.to_json_dict())
+            series = f"contacts/{rec.stem}.npz"
+            work.write_npz(series, out["arrays"])
+            work.write_record(f"contacts/{rec.stem}.json", rec.to_json_dict(), [series])
         yield rec
+
+
+def stored_contact(folder: CampaignFolder, side: str, row: int, key: str) -> ContactRecord | None:
+    """The contact already played from inputs ``key``, its record and series sound; None:
+    to be played (a corrupt one with a `CorruptWarning` naming the file)."""
+    try:
+        return folder.contact(side, row, key, series=True)
+    except CorruptRecord as e:
+        warnings.warn(CorruptWarning(f"{e}: contact {side} {row} is played again"), stacklevel=2)
+        return None
 
 
 def stand_seeded(robot, seed: np.random.SeedSequence) -> None:

@@ -18,6 +18,7 @@ pitch; x, y and yaw stay as wrong as the nominal model's (they are not identifia
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 
 import numpy as np
@@ -27,6 +28,7 @@ from planecal.calib import GeometricErrors, PlaneContactModel, build_model, rand
 from planecal.calib.estimation.plane_error import PlaneError
 from planecal.calib.estimation.residuals import to_display_units
 from planecal.campaign.folder import CampaignFolder
+from planecal.campaign.integrity import CorruptRecord, CorruptWarning
 from planecal.campaign.results import (
     Hold,
     ModelStats,
@@ -108,7 +110,7 @@ def touch_validation(
     batch = {s: next_batch(s) for s in sides}
     while any(batch.values()):
         todo = [(s, row) for s in sides for row in batch[s]]
-        done = {(s, row): folder.held(s, row, key) for s, row in todo}
+        done = {(s, row): _stored_hold(folder, s, row, key) for s, row in todo}
         jobs = [
             ("hold", s, row, label, dict(errors.values), seed, compliance.get(label))
             for s, row in todo
@@ -120,7 +122,7 @@ def touch_validation(
             rec = done[(side, row)]
             if rec is None:
                 rec = ValidationRecord(side, row, {label: next(results) for label in models}, key)
-                work.write_json(f"validation/{side}_{row:05d}.json", rec.to_json_dict())
+                work.write_record(f"validation/{side}_{row:05d}.json", rec.to_json_dict())
             per_side[side].append(rec)
             held[side] += rec.held_by_all(models)
             if progress:
@@ -137,6 +139,18 @@ def touch_validation(
             np.array([r.holds[label].prediction_error for r in paired]), failed
         )
     return TouchValidation(records, len(records), len(paired), touch, prediction)
+
+
+def _stored_hold(folder: CampaignFolder, side: str, row: int, key: str) -> ValidationRecord | None:
+    """The posture already held from inputs ``key``; None: to be held (a corrupt record with
+    a `CorruptWarning` naming the file)."""
+    try:
+        return folder.held(side, row, key)
+    except CorruptRecord as e:
+        warnings.warn(
+            CorruptWarning(f"{e}: validation posture {side} {row} is held again"), stacklevel=2
+        )
+        return None
 
 
 def certified_route(robot, side: str, q_goal: np.ndarray, limits) -> tuple:
