@@ -9,11 +9,16 @@ folder it ran in nor beside its inputs. Each case fails at argument checking or 
 from __future__ import annotations
 
 import errno
+import io
+import json
 import os
+import random
+import shutil
 import subprocess
 import sys
 import textwrap
 import time
+import warnings
 from pathlib import Path
 
 import pytest
@@ -57,7 +62,40 @@ def inputs(tmp_path_factory) -> Path:
         write_talos_log(d / "unnamed.csv", "left", Q, leading_header_pad=True),
         lambda r, cells: cells.append("0.25") if r > 0 else None,
     )
+    _campaign_folders(d)
     return d
+
+
+def _campaign_folders(d: Path) -> None:
+    """Folders a campaign may be pointed at: a user's, a campaign's (campaign.json of quick,
+    seed 0), one of an older planecal (no campaign.json), campaign.json damaged in four ways."""
+    from planecal.campaign.identity import identity
+    from planecal.campaign.workdir import WorkDir
+    from planecal.scenario import load_scenario
+
+    (d / "user_files").mkdir()
+    (d / "user_files" / "notes.txt").write_text("my notes\n")
+    quick = identity(load_scenario(QUICK), 0)
+    for name, ident in (
+        ("campaign_q0", quick),
+        ("campaign_torn", quick),
+        ("campaign_noise", quick),
+        ("campaign_edited", quick),
+        ("campaign_newer", dict(quick, format=quick["format"] + 1, planecal="99.0")),
+    ):
+        WorkDir(d / name).write_record("campaign.json", ident)
+    data = (d / "campaign_torn" / "campaign.json").read_bytes()
+    (d / "campaign_torn" / "campaign.json").write_bytes(data[:20])
+    (d / "campaign_noise" / "campaign.json").write_bytes(random.Random(0).randbytes(300))
+    edited = d / "campaign_edited" / "campaign.json"
+    edited.write_text(edited.read_text().replace('"seed": 0', '"seed": 3'))
+    (d / "old_campaign" / "stages").mkdir(parents=True)
+    (d / "old_campaign" / "stages" / "truth.json").write_text('{"key": "0", "result": {}}\n')
+    (d / "old_campaign" / "report.json").write_text("{}\n")
+    (d / "default.toml").write_text((QUICK.parent / "default.toml").read_text())
+    (d / "quick_val4.toml").write_text(
+        QUICK.read_text().replace("postures_per_chain = 3", "postures_per_chain = 4")
+    )
 
 
 def _edit_log(path: Path, fn) -> Path:
@@ -376,6 +414,62 @@ CASES = [
         ["identify", "--chain", "middle", "--train", "{in}/left.csv", "--out", "cal.urdf"],
         ["argument --chains/--chain: invalid chain 'middle'; valid: left, right, both"],
     ),
+    # 5, 6: what a campaign folder holds (campaign.json): nothing unlinked, nothing mixed
+    (
+        "campaign-new-into-a-users-folder",
+        ["campaign", "{q}", "--out", "{in}/user_files"],
+        ["--out", "user_files is not empty (it holds notes.txt)", "choose another --out"],
+    ),
+    (
+        "campaign-new-into-a-campaign",
+        ["campaign", "{q}", "--out", "{in}/campaign_q0"],
+        ["is not empty (it holds the campaign of scenario 'quick', seed 0; pass --resume"],
+    ),
+    (
+        "campaign-resume-not-a-campaign",
+        ["campaign", "{q}", "--out", "{in}/user_files", "--resume"],
+        ["--resume:", "user_files is not a campaign folder (no campaign.json; it holds notes"],
+    ),
+    (
+        "campaign-resume-older-folder",
+        ["campaign", "{q}", "--out", "{in}/old_campaign", "--resume"],
+        ["old_campaign holds a campaign written before campaign.json", "a new folder"],
+    ),
+    (
+        "campaign-resume-other-seed",
+        ["campaign", "{q}", "--out", "{in}/campaign_q0", "--resume", "--seed", "3"],
+        ["campaign_q0 holds the campaign of seed 0, not 3", "resume it with --seed 0"],
+    ),
+    (
+        "campaign-resume-other-scenario",
+        ["campaign", "{in}/default.toml", "--out", "{in}/campaign_q0", "--resume"],
+        ["holds the campaign of scenario 'quick', not 'default' (campaign.json", "quick.toml"],
+    ),
+    (
+        "campaign-resume-other-table",
+        ["campaign", "{in}/quick_val4.toml", "--out", "{in}/campaign_q0", "--resume"],
+        ["holds the campaign of scenario 'quick' with another [validation] (campaign.json"],
+    ),
+    (
+        "campaign-resume-campaign-json-truncated",
+        ["campaign", "{q}", "--out", "{in}/campaign_torn", "--resume"],
+        ["campaign_torn/campaign.json is corrupt (not valid JSON, truncated or damaged"],
+    ),
+    (
+        "campaign-resume-campaign-json-random-bytes",
+        ["campaign", "{q}", "--out", "{in}/campaign_noise", "--resume"],
+        ["campaign_noise/campaign.json is corrupt (not UTF-8 text", "put it back"],
+    ),
+    (
+        "campaign-resume-campaign-json-edited",
+        ["campaign", "{q}", "--out", "{in}/campaign_edited", "--resume", "--seed", "3"],
+        ["campaign.json is corrupt (its content does not match its sha256"],
+    ),
+    (
+        "campaign-resume-campaign-json-newer",
+        ["campaign", "{q}", "--out", "{in}/campaign_newer", "--resume"],
+        ["campaign_newer is a campaign folder of format 2 (planecal 99.0); this planecal reads"],
+    ),
     # planecal replay: the real logs' designs on the virtual robot
     (
         "replay-seed-neg",
@@ -491,7 +585,7 @@ def test_the_catalogue_covers_every_subcommand():
     from planecal.cli import SUBCOMMANDS
 
     assert {c[1][0] for c in CASES} == set(SUBCOMMANDS)
-    assert len(CASES) >= 48
+    assert len(CASES) >= 59
 
 
 _FULL_DISK = textwrap.dedent("""
@@ -574,6 +668,52 @@ def test_every_subcommand_has_quiet_and_every_seed_has_help():
         for opt in ("--seed", "--error-seed"):
             if opt in options:
                 assert options[opt].help and "2**32" in options[opt].help, (name, opt)
+
+
+class _Stderr(io.StringIO):
+    def __init__(self, tty: bool):
+        super().__init__()
+        self.tty = tty
+
+    def isatty(self) -> bool:
+        return self.tty
+
+
+@pytest.mark.parametrize("tty, quiet", [(False, False), (True, False), (False, True)])
+def test_progress_is_lines_off_a_terminal_bars_on_one_and_nothing_when_quiet(
+    monkeypatch, tty, quiet
+):
+    """Off a terminal: a line as each stage's progress opens, one per tick of a bar without a
+    total, one per 10 % of one with a total (23 ticks: 3, 6, ..., 21, 23), and the notes; on a
+    terminal tqdm's bars only (no such line); ``--quiet``: nothing at all."""
+    from planecal.commands._common import progress_bars
+
+    err = _Stderr(tty)
+    monkeypatch.setattr(sys, "stderr", err)
+    with progress_bars(quiet, lambda stage, total: "posture", "planecal campaign") as progress:
+        progress.note("stage 1/7 truth ...")
+        progress("candidates", None)("120 candidates (hit)")
+        tick = progress("contacts", 23)
+        for k in range(23):
+            tick(f"left #{k} ok")
+    lines = err.getvalue().splitlines()
+    if quiet:
+        assert err.getvalue() == ""
+    elif tty:
+        assert not [ln for ln in err.getvalue().split("\r") if "planecal campaign: " in ln]
+        assert "contacts" in err.getvalue()  # the bar
+    else:
+        assert lines[:4] == [
+            "planecal campaign: stage 1/7 truth ...",
+            "planecal campaign: candidates",
+            "planecal campaign: candidates: 120 candidates (hit)",
+            "planecal campaign: contacts (23 postures)",
+        ]
+        tenths = lines[4:]
+        assert [ln.split(": ", 2)[2].split(" ")[0] for ln in tenths] == [
+            f"{n}/23" for n in (3, 6, 9, 12, 15, 18, 21, 23)
+        ]
+        assert tenths[-1] == "planecal campaign: contacts: 23/23 postures (100 %), left #22 ok"
 
 
 def test_a_truncated_cache_entry_is_rebuilt_with_one_warning(tmp_path, monkeypatch):
@@ -757,3 +897,213 @@ def test_two_processes_on_one_pool_key_build_it_once(tmp_path):
     assert caches == ["hit", "miss"], outs
     a, b = (load_pool(tmp_path / n / "pool.npz") for n in ("a", "b"))
     assert (a.q == b.q).all()
+
+
+# ---- a finished campaign folder, corrupted one file at a time, then resumed ----------------
+
+
+def _truncate(data: bytes) -> bytes:
+    return data[: min(20, len(data) // 2)] if data.startswith(b"{") else data[: len(data) // 2]
+
+
+def _random_bytes(data: bytes) -> bytes:
+    return random.Random(len(data)).randbytes(max(64, min(len(data), 4096)))
+
+
+def _edit_a_number(data: bytes) -> bytes:
+    """Valid JSON still, one digit changed: only the seal can tell."""
+    text = data.decode()
+    i = next(i for i in range(len(text) // 2, len(text)) if text[i] in "123456789")
+    return (text[:i] + str(int(text[i]) % 9 + 1) + text[i + 1 :]).encode()
+
+
+CORRUPTIONS = {
+    "truncated": _truncate,
+    "random": _random_bytes,
+    "empty": lambda data: b"",
+    "edited": _edit_a_number,
+}
+
+# (id, file in the folder (a glob: its first match), corruption, the stage --resume computes
+# again: the one that wrote the file; for a contact the experiment, which plays it again, for a
+# validation posture the validation, which holds it again)
+FOLDER_CASES = [
+    ("truth-record-truncated", "stages/truth.json", "truncated", "truth"),
+    ("pool-record-random", "stages/pool.json", "random", "pool"),
+    ("identifiability-record-edited", "stages/identifiability.json", "edited", "identifiability"),
+    ("selection-record-truncated", "stages/selection.json", "truncated", "selection"),
+    ("experiment-record-random", "stages/experiment.json", "random", "experiment"),
+    (
+        "identification-record-truncated",
+        "stages/identification.json",
+        "truncated",
+        "identification",
+    ),
+    ("validation-record-empty", "stages/validation.json", "empty", "validation"),
+    ("contact-record-random", "contacts/left_00004.json", "random", "experiment"),
+    ("contact-record-edited", "contacts/right_00*.json", "edited", "experiment"),
+    ("contact-series-truncated", "contacts/right_00*.npz", "truncated", "experiment"),
+    ("validation-posture-truncated", "validation/left_*.json", "truncated", "validation"),
+    ("pool-file-truncated", "pool/pool.npz", "truncated", "pool"),
+    ("pool-stats-random", "pool/pool_stats.json", "random", "pool"),
+    ("selection-curves-random", "figures/right_selection.npz", "random", "selection"),
+    ("identification-arrays-truncated", "identification.npz", "truncated", "identification"),
+    ("urdf-truncated", "truth.urdf", "truncated", "truth"),
+]
+
+
+def _says(rel: str, stage: str) -> str:
+    """How --resume's warning ends for a corrupt ``rel``."""
+    if rel.startswith("contacts/"):
+        side, row = Path(rel).stem.split("_")
+        return f"contact {side} {int(row)} is played again"
+    if rel.startswith("validation/"):
+        side, row = Path(rel).stem.split("_")
+        return f"validation posture {side} {int(row)} is held again"
+    return f"the {stage} stage is computed again"
+
+
+def _records(folder: Path) -> dict[str, bytes]:
+    return {
+        str(p.relative_to(folder)): p.read_bytes()
+        for sub in ("stages", "contacts", "validation")
+        for p in sorted((folder / sub).iterdir())
+    }
+
+
+def _without_timings(d):
+    if isinstance(d, dict):
+        return {
+            k: _without_timings(v)
+            for k, v in d.items()
+            if "seconds" not in k and "wall" not in k and k not in ("worker_pid", "seal", "cache")
+        }
+    if isinstance(d, list):
+        return [_without_timings(v) for v in d]
+    return d
+
+
+@pytest.mark.parametrize(
+    "pattern, corruption, stage", [c[1:] for c in FOLDER_CASES], ids=[c[0] for c in FOLDER_CASES]
+)
+def test_resume_rebuilds_what_is_corrupt_in_a_finished_campaign(
+    quick_campaign, tmp_path, pattern, corruption, stage
+):
+    """The session's finished quick campaign, one file corrupted: ``--resume`` (on one
+    worker, in this process) names the file in one warning, computes again the stage that
+    wrote it (or plays the one contact, holds the one posture again), and ends with the same
+    results; every other record is reused byte for byte, and then everything reads sound."""
+    from planecal.campaign.folder import CampaignFolder
+    from planecal.campaign.integrity import CorruptWarning
+    from planecal.campaign.results import STAGES
+    from planecal.campaign.run import Campaign
+    from planecal.scenario import load_scenario
+
+    work = tmp_path / "run"
+    shutil.copytree(quick_campaign, work, ignore=shutil.ignore_patterns("recording.rrd"))
+    target = sorted(work.glob(pattern))[0]
+    rel = str(target.relative_to(work))
+    target.write_bytes(CORRUPTIONS[corruption](target.read_bytes()))
+    before = _records(work)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = Campaign(load_scenario(QUICK), work, resume=True, workers=1)
+        c.run()
+    said = [str(w.message) for w in caught if issubclass(w.category, CorruptWarning)]
+    assert len(said) == 1 and said[0].startswith(f"{target} is corrupt ("), said
+    assert said[0].endswith(_says(rel, stage)), said
+    changed = {k for k, v in _records(work).items() if before.get(k) != v}
+    allowed = {rel, f"stages/{stage}.json"}
+    if rel.startswith("contacts/"):
+        allowed |= {str(Path(rel).with_suffix(x)) for x in (".json", ".npz")}
+    assert rel in changed or not rel.startswith(("stages", "contacts", "validation"))
+    assert changed <= allowed, changed - allowed
+    if rel.startswith("contacts/"):  # played again: its record is new
+        record = str(Path(rel).with_suffix(".json"))
+        assert before[record] != _records(work)[record]
+    original, resumed = CampaignFolder(quick_campaign), CampaignFolder(work)
+    for name in STAGES:
+        assert _without_timings(resumed.stage_record(name)["result"]) == _without_timings(
+            original.stage_record(name)["result"]
+        ), name
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        again = Campaign(load_scenario(QUICK), work, resume=True, workers=1)
+        assert all(again.reusable(name) for name in STAGES)  # all sound, no warning
+    if target.suffix == ".npz" and rel.startswith("contacts/"):
+        side, row = target.stem.split("_")
+        assert resumed.contact_series(side, int(row)) is not None
+
+
+def test_resume_of_a_corrupt_contact_plays_it_again_and_writes_the_same_report(
+    quick_campaign, tmp_path
+):
+    """Issue 26's case, on the command line: random bytes in contacts/left_00004.json and a
+    truncated report.json. ``--resume`` exits 0 with one warning naming the contact, a line
+    per stage (stderr is no terminal), report.json the session campaign's number for number,
+    and report.md and the recording written again."""
+    work = tmp_path / "run"
+    shutil.copytree(quick_campaign, work)
+    (work / "contacts" / "left_00004.json").write_bytes(random.Random(4).randbytes(300))
+    report = work / "report.json"
+    report.write_bytes(report.read_bytes()[:100])
+    (work / "recording.rrd").unlink()
+    p = _run(["campaign", str(QUICK), "--out", str(work), "--resume", "--workers", "1"], tmp_path)
+    assert p.returncode == 0, p.stderr[-3000:]
+    lines = p.stderr.splitlines()
+    warned = [ln for ln in lines if ": warning: " in ln]
+    assert warned == [
+        f"planecal campaign: warning: {work}/contacts/left_00004.json is corrupt (not UTF-8 "
+        "text): contact left 4 is played again"
+    ], p.stderr
+    for i, stage in enumerate(("truth", "pool", "identifiability", "selection"), 1):
+        assert f"planecal campaign: stage {i}/7 {stage}: finished earlier, reused" in lines
+    assert "planecal campaign: stage 5/7 experiment ..." in lines
+    assert any(ln.startswith("planecal campaign: stage 5/7 experiment: done in ") for ln in lines)
+    tenths = [ln for ln in lines if ln.startswith("planecal campaign: contacts: ")]
+    assert 9 <= len(tenths) <= 11 and "(100 %)" in tenths[-1], tenths
+    assert "planecal campaign: stage 7/7 validation: finished earlier, reused" in lines
+    assert "Traceback" not in p.stderr
+    same = subprocess.run(
+        [sys.executable, str(QUICK.parents[1] / "scripts" / "compare_reports.py")]
+        + [str(quick_campaign / "report.json"), str(report)],
+        capture_output=True,
+        text=True,
+    )
+    assert same.returncode == 0, same.stdout[-3000:]
+    assert (work / "recording.rrd").stat().st_size > 1_000_000
+    assert p.stdout.startswith("campaign 'quick', seed 0: ")
+
+
+def test_a_reader_names_a_corrupt_file_in_one_line(quick_campaign, tmp_path):
+    """Outside --resume (the report, the recording, a study gathering folders) a corrupt
+    record or file stops with a `CorruptRecord` naming it; a record without a seal in a folder
+    with campaign.json is refused, and one of an older folder (no campaign.json) is read."""
+    from planecal.campaign.folder import CampaignFolder
+    from planecal.campaign.integrity import CorruptRecord
+
+    work = tmp_path / "run"
+    shutil.copytree(quick_campaign, work, ignore=shutil.ignore_patterns("recording.rrd"))
+    folder = CampaignFolder(work)
+    first = folder.experiment.contacts[0]
+    series = work / "contacts" / f"{first.stem}.npz"
+    series.write_bytes(series.read_bytes()[:1000])
+    with pytest.raises(
+        CorruptRecord, match=f"^{series} is corrupt \\(1000 bytes, \\d+ written\\)$"
+    ):
+        folder.contact_series(first.side, first.row)
+    ident = work / "identification.npz"
+    ident.write_bytes(ident.read_bytes()[:500])
+    with pytest.raises(CorruptRecord, match=f"^{ident} is corrupt \\(not a readable npz file"):
+        folder.identification_arrays()
+    (work / "report.json").write_text('{"seed": ')
+    with pytest.raises(CorruptRecord, match="report.json is corrupt \\(not valid JSON"):
+        folder.report()
+    truth = work / "stages" / "truth.json"
+    body = json.loads(truth.read_text())
+    body.pop("seal")
+    truth.write_text(json.dumps(body))
+    with pytest.raises(CorruptRecord, match="truth.json is corrupt \\(no seal"):
+        _ = folder.truth
+    (work / "campaign.json").unlink()  # an older folder: records without a seal are read
+    assert folder.truth is not None

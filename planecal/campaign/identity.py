@@ -10,6 +10,7 @@ written.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from planecal.campaign.folder import CAMPAIGN_FILE, CampaignFolder
@@ -52,7 +53,7 @@ def _shown(names: list[str]) -> str:
 
 def check_folder(out: Path, want: dict, resume: bool) -> bool:
     """Check that a campaign ``want`` (`identity`) may run in ``out``; whether ``out`` is new
-    or empty (so that ``campaign.json`` is to be written).
+    or holds no file (so that ``campaign.json`` is to be written).
 
     Raises:
         PlanecalError: ``out`` holds something and this is a new run; or, with ``resume``, it
@@ -62,8 +63,8 @@ def check_folder(out: Path, want: dict, resume: bool) -> bool:
     if out.exists() and not out.is_dir():
         raise PlanecalError(f"--out {out} exists and is not a directory")
     names = sorted(p.name for p in out.iterdir()) if out.is_dir() else []
-    if not names:
-        return True
+    if not any(files for _, _, files in os.walk(out)):
+        return True  # new, or empty folders only: nothing to lose, nothing to continue
     folder = CampaignFolder(out)
     try:
         held = folder.identity()

@@ -220,7 +220,7 @@ def print_json(obj) -> None:
     sys.stdout.write(dumps(obj) + "\n")
 
 
-class Progress:
+class StderrProgress:
     """``progress(stage, total) -> tick(label)`` (`planecal.campaign.Progress`) on stderr: a
     tqdm bar per stage on a terminal, each closed when the next opens; elsewhere (a log file, a
     pipe) a line as each opens, then a line per tick of a bar without a total and per 10 % of
@@ -286,10 +286,10 @@ class Progress:
 @contextlib.contextmanager
 def progress_bars(
     quiet: bool, unit: Callable[[str, int | None], str], prefix: str = "planecal"
-) -> Iterator[Progress]:
-    """A `Progress` on stderr for the block (the last bar closed when it ends); ``unit(stage,
+) -> Iterator[StderrProgress]:
+    """A `StderrProgress` for the block (the last bar closed when it ends); ``unit(stage,
     total)`` names what a tick counts, ``prefix`` starts each line (``planecal campaign``)."""
-    progress = Progress(quiet, unit, prefix)
+    progress = StderrProgress(quiet, unit, prefix)
     try:
         yield progress
     finally:
