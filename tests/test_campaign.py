@@ -236,7 +236,7 @@ def test_the_elastic_model_on_a_rigid_robot_falls_back_to_the_geometric_fit(
     work = tmp_path / "elastic"
     shutil.copytree(quick_campaign, work)
     sc = with_overrides(load_scenario(QUICK), {"identification.model": "elastic"})
-    with pytest.raises(PlanecalError, match=r"another scenario .* differs in \[identification\]"):
+    with pytest.raises(PlanecalError, match=r"scenario 'quick' with another \[identification\]"):
         run_campaign(sc, work, resume=True, workers=1)  # campaign.json: not the same campaign
     ctx = StageContext.of(sc, work, 0, workers=1)  # its stages, run by hand
     for stage in ("truth", "experiment"):  # reused: the same inputs

@@ -911,9 +911,11 @@ def _random_bytes(data: bytes) -> bytes:
 
 
 def _edit_a_number(data: bytes) -> bytes:
-    """Valid JSON still, one digit changed: only the seal can tell."""
+    """Valid JSON still, one digit of its content changed (not of its seal): only the seal's
+    sha256 can tell."""
     text = data.decode()
-    i = next(i for i in range(len(text) // 2, len(text)) if text[i] in "123456789")
+    end = text.rfind('"seal"')
+    i = next(i for i in range(end // 2, end) if text[i] in "123456789")
     return (text[:i] + str(int(text[i]) % 9 + 1) + text[i + 1 :]).encode()
 
 
