@@ -1075,6 +1075,14 @@ def test_resume_of_a_corrupt_contact_plays_it_again_and_writes_the_same_report(
     assert same.returncode == 0, same.stdout[-3000:]
     assert (work / "recording.rrd").stat().st_size > 1_000_000
     assert p.stdout.startswith("campaign 'quick', seed 0: ")
+    from planecal.campaign.results import STAGES
+    from planecal.campaign.run import Campaign
+    from planecal.scenario import load_scenario
+
+    with warnings.catch_warnings():  # what report.md and the recording wrote vouches nothing
+        warnings.simplefilter("error")
+        again = Campaign(load_scenario(QUICK), work, resume=True, workers=1)
+        assert all(again.reusable(name) for name in STAGES)
 
 
 def test_a_reader_names_a_corrupt_file_in_one_line(quick_campaign, tmp_path):
