@@ -159,3 +159,26 @@ def test_rows_and_report_from_run_reports(tmp_path):
     for fig in ("ratios", "nees", "success_time"):
         assert (tmp_path / "figures" / f"{fig}.png").stat().st_size > 1000
     assert json.loads(json.dumps(rows)) == rows
+
+
+def test_a_run_scratch_folder_holding_another_campaign_is_emptied(tmp_path):
+    """A study resumed after its scenario was edited: the run's scratch folder (named by the
+    grid point) holds the old campaign, which the worker clears instead of failing the row."""
+    from planecal.campaign.folder import CAMPAIGN_FILE
+    from planecal.campaign.identity import identity
+    from planecal.campaign.workdir import WorkDir
+    from planecal.study.worker import _clear_stale_scratch
+
+    sc = load_scenario("scenarios/quick.toml")
+    same, other_seed, other_sc = (tmp_path / n for n in ("same", "seed", "scenario"))
+    edited = with_overrides(sc, {"candidates.target_grid": [2, 2]})
+    for work, (s, seed) in zip(
+        (same, other_seed, other_sc), ((sc, 3), (sc, 4), (edited, 3)), strict=True
+    ):
+        WorkDir(work).write_record(CAMPAIGN_FILE, identity(s, seed))
+        (work / "stages").mkdir(exist_ok=True)
+        (work / "stages" / "truth.json").write_text("{}")
+    for work in (same, other_seed, other_sc):
+        _clear_stale_scratch(work, sc, 3)
+    assert (same / "stages" / "truth.json").is_file()  # the same campaign: resumed as it is
+    assert not other_seed.exists() and not other_sc.exists()

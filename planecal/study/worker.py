@@ -16,9 +16,13 @@ import socket
 import time
 import traceback
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planecal.core.atomic import atomic_file
 from planecal.core.paths import cache_root
+
+if TYPE_CHECKING:
+    from planecal.scenario import Scenario
 
 HEAVY_SUFFIXES = (".rrd", ".urdf", ".npz")
 """Files that stay on the worker unless ``--collect``: the recording, the three URDFs, the
@@ -64,6 +68,7 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
 
             if pool is not None:
                 _install_pool(job["scenario"], pool)
+            _clear_stale_scratch(work, job["scenario"], job["seed"])
             report = run_campaign(
                 job["scenario"], work, seed=job["seed"], resume=True, workers=job.get("workers", 1)
             )  # the CPUs the task reserved
@@ -91,6 +96,28 @@ def execute_run(job: dict, pool: dict | None = None) -> dict:
         "worker": where,
         "seconds": time.perf_counter() - t0,
     }
+
+
+def _clear_stale_scratch(work: Path, scenario: Scenario, seed: int) -> None:
+    """Empty this run's scratch folder when it holds another campaign than the one asked for.
+
+    The folder belongs to the study (its run id names a grid point, not the scenario's
+    content), so a study resumed after its scenario was edited would otherwise find the old
+    campaign there, which ``--resume`` rightly refuses to mix with the new one.
+    """
+    from planecal.campaign.folder import CampaignFolder
+    from planecal.campaign.identity import identity
+    from planecal.campaign.integrity import CorruptRecord
+
+    if not work.is_dir():
+        return
+    try:
+        held = CampaignFolder(work).identity()
+    except CorruptRecord:
+        held = None
+    want = identity(scenario, seed)
+    if held is None or any(held.get(k) != want[k] for k in ("scenario_sha256", "seed", "format")):
+        shutil.rmtree(work, ignore_errors=True)
 
 
 def _ray_node_id() -> str | None:
