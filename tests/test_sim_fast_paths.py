@@ -43,3 +43,28 @@ def test_scene_geom_indices_name_the_fingertips_and_the_robot(scene):
     assert scene.robot_geoms == robot
     assert scene.table_geom not in scene.robot_geoms
     assert all(g in robot for s in CHAIN_NAMES for g in scene.tip_of_geom[s])
+
+
+def test_the_monitor_reads_a_contact_free_step_as_table_contacts_does(robot):
+    """The monitor skips `table_contacts` when MuJoCo found no contact: what it keeps must be
+    what the general reader says of that step, and shared arrays must be read-only."""
+    from planecal.sim.config import ContactConfig
+    from planecal.sim.control.monitor import Monitor
+    from planecal.sim.world.ground_truth import table_contacts
+
+    scene = robot.scene
+    robot.stand()
+    assert scene.data.ncon == 0  # the standing robot touches nothing (welded soles)
+    m = Monitor(scene, "left", ContactConfig(), robot.support_polygon())
+    for _ in range(2):
+        m.sample_contacts()
+    general = table_contacts(scene, "left")
+    for kept, read in zip(m.contacts, general):
+        if isinstance(read, np.ndarray):
+            assert np.array_equal(kept, read) and kept.dtype == read.dtype
+            assert not kept.flags.writeable
+        else:
+            assert kept == read
+    assert m._samples == 2 and m._force_sum == 0.0
+    m.check()
+    assert m.period_force_n == 0.0

@@ -77,7 +77,10 @@ class Monitor:
         self.peak_force_n = 0.0
         self.max_weld = (0.0, 0.0)
         self.min_balance_m = np.inf
-        self.contacts = TableContacts(np.zeros(3, bool), np.zeros(3), np.zeros(3), 0.0)
+        none = [np.zeros(3, bool), np.zeros(3), np.zeros(3), np.zeros(3, bool)]
+        for a in none:
+            a.setflags(write=False)  # shared by every contact-free step
+        self.contacts = self._no_contact = TableContacts(*none[:3], 0.0, on_edge=none[3])
         self.period_force_n = 0.0
         self._force_sum, self._samples = 0.0, 0
 
@@ -96,6 +99,10 @@ class Monitor:
         """Read the table contacts after one physics step (collisions end the episode; the
         fingertip force is averaged over the control period: a 2 ms impact impulse of a
         rigid contact is not a force the bench sustains)."""
+        if self.scene.data.ncon == 0:  # most steps: nothing to read (what table_contacts says)
+            self.contacts = self._no_contact
+            self._samples += 1
+            return
         self.contacts = c = table_contacts(self.scene, self.side)
         self._force_sum += float(c.normal_force_n.sum())
         self._samples += 1

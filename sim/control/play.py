@@ -125,19 +125,16 @@ def play_contact(
     if bad:
         return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}")
     with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
-        return _play_admitted(robot, side, q_goal, o, limits)
+        plan = motion_planner(robot, o, limits).plan(side, q_goal)
+        if not isinstance(plan, ContactMotion):
+            return _failure(side, plan.reason, plan.detail)
+        return _play_planned(robot, side, plan, o)
 
 
-def _play_admitted(
-    robot: SimRobot,
-    side: str,
-    q_goal: np.ndarray,
-    o: ContactConfig,
-    limits: MotionLimitsConfig | None,
+def _play_planned(
+    robot: SimRobot, side: str, plan: ContactMotion, o: ContactConfig
 ) -> ContactResult:
-    plan = motion_planner(robot, o, limits).plan(side, q_goal)
-    if not isinstance(plan, ContactMotion):
-        return _failure(side, plan.reason, plan.detail)
+    """Play a certified contact motion (inside the IK's admission of its goal)."""
     if not robot.has_reference:
         robot.stand()
     return ContactEpisode(robot, side, o).run(plan)
@@ -176,8 +173,8 @@ def play_target(
             break  # plan_goal has tried the yaws from here on
         with robot.ik.admitting(sol.q):
             check = planner.plan(side, sol.q)
-        if isinstance(check, ContactMotion):
-            return play_contact(robot, side, sol.q, options, limits)
+            if isinstance(check, ContactMotion):  # played as certified: not planned again
+                return _play_planned(robot, side, check, options or ContactConfig())
         refused = refused or check
     if refused is not None:
         return _failure(side, refused.reason, refused.detail)
