@@ -77,10 +77,15 @@ class Monitor:
         self.peak_force_n = 0.0
         self.max_weld = (0.0, 0.0)
         self.min_balance_m = np.inf
-        none = [np.zeros(3, bool), np.zeros(3), np.zeros(3), np.zeros(3, bool)]
-        for a in none:
+        touching, depth, force, edge = (
+            np.zeros(3, bool),
+            np.zeros(3),
+            np.zeros(3),
+            np.zeros(3, bool),
+        )
+        for a in (touching, depth, force, edge):
             a.setflags(write=False)  # shared by every contact-free step
-        self.contacts = self._no_contact = TableContacts(*none[:3], 0.0, on_edge=none[3])
+        self.contacts = self._no_contact = TableContacts(touching, depth, force, 0.0, on_edge=edge)
         self.period_force_n = 0.0
         self._force_sum, self._samples = 0.0, 0
 
