@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planecal.calib.design.information import CandidateInformation
+from planecal.calib.design.small_linalg import inv, logabsdet
 from planecal.core.blas import single_blas_thread
 from planecal.core.errors import PlanecalError
 
@@ -101,14 +102,22 @@ class DetmaxResult:
 class _Design:
     """A design (mask) with M^-1 and H_j = G_j M^-1 G_j^T for every candidate."""
 
-    def __init__(self, G: np.ndarray, mask: np.ndarray, ridge: float):
+    def __init__(self, G: np.ndarray, mask: np.ndarray, ridge: float, with_h: bool = True):
         self.G, self.mask = G, mask.copy()
-        n, r, nb = G.shape
+        nb = G.shape[2]
         A = G[mask].reshape(-1, nb)
         self.Minv = np.linalg.inv(A.T @ A + ridge * np.eye(nb))
-        X = (G.reshape(-1, nb) @ self.Minv).reshape(n, r, nb)
-        self.H = np.einsum("nia,nja->nij", X, G)
         self.logdet = -np.linalg.slogdet(self.Minv)[1]
+        if with_h:
+            self.complete()
+
+    def complete(self) -> _Design:
+        """Compute every H_j (N rank-3 products: `__init__` defers them with ``with_h=False``
+        for a design that may only be judged by its log det)."""
+        n, r, nb = self.G.shape
+        X = (self.G.reshape(-1, nb) @ self.Minv).reshape(n, r, nb)
+        self.H = np.einsum("nia,nja->nij", X, self.G)
+        return self
 
     def copy(self) -> _Design:
         out = object.__new__(_Design)
@@ -131,18 +140,23 @@ class _Design:
         keep[~self.mask] = -np.inf
         return int(np.argmax(keep))
 
-    def update(self, j: int, sign: float) -> None:
-        """Add (sign +1) or remove (-1) candidate j: M <- M + sign G_j^T G_j."""
+    def update(self, j: int, sign: float, last: bool = False) -> None:
+        """Add (sign +1) or remove (-1) candidate j: M <- M + sign G_j^T G_j. ``last``: only
+        the mask and log det follow (the design is judged, then dropped or refactorised:
+        `detmax_run`), not M^-1 nor the H_j, which cost N rank-3 products."""
         n, r, nb = self.G.shape
         U = self.G[j]
         MU = self.Minv @ U.T
         C = np.eye(3) + sign * (U @ MU)
-        self.logdet += float(np.linalg.slogdet(C)[1])
-        Ci = np.linalg.inv(C)
+        self.logdet += logabsdet(C)
+        self.mask[j] = sign > 0
+        if last:
+            self.Minv = self.H = None  # type: ignore[assignment]  # stale: never read again
+            return
+        Ci = inv(C)
         P = (self.G.reshape(-1, nb) @ MU).reshape(n, r, 3)
         self.Minv -= sign * (MU @ Ci @ MU.T)
         self.H -= sign * ((P @ Ci) @ P.transpose(0, 2, 1))
-        self.mask[j] = sign > 0
 
 
 def _logdet3(A: np.ndarray) -> np.ndarray:
@@ -187,14 +201,14 @@ def detmax_run(
         trial = cur.copy()
         for _ in range(limit):
             trial.update(trial.best_add(), +1.0)
-        for _ in range(limit):
-            trial.update(trial.best_remove(), -1.0)
+        for i in range(limit):
+            trial.update(trial.best_remove(), -1.0, last=i == limit - 1)
         updates += 2 * limit
         # The rank-3 updates pick the moves; a fresh factorisation judges them: near-singular
         # designs (a random start often is one) make the updated log-det drift without bound.
-        fresh = _Design(G, trial.mask, ridge) if trial.logdet > cur.logdet else None
+        fresh = _Design(G, trial.mask, ridge, with_h=False) if trial.logdet > cur.logdet else None
         if fresh is not None and fresh.logdet > cur.logdet + 1e-10 * max(1.0, abs(cur.logdet)):
-            cur, limit = fresh, 1
+            cur, limit = fresh.complete(), 1
             history.append(info.o1(np.flatnonzero(cur.mask)))
         else:
             limit += 1

@@ -34,6 +34,7 @@ import numpy as np
 import scipy.linalg as sl
 
 from planecal.calib.design.information import CandidateInformation, check_identifiable
+from planecal.calib.design.small_linalg import eigvals_real, inv
 from planecal.core.blas import single_blas_thread
 from planecal.core.errors import PlanecalError
 
@@ -116,10 +117,20 @@ class DOptimalDesign:
 
 def certificate(G: np.ndarray, weights: np.ndarray) -> tuple[float, np.ndarray]:
     """(log det M(w), d) for factors G (N, 3, N_b): the Kiefer-Wolfowitz check, by Cholesky."""
+    return _certificate(G, _information(G, weights))
+
+
+def _information(G: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """M(w) = sum_i w_i G_i^T G_i, as (sqrt(w) G)^T (sqrt(w) G)."""
+    A = (G * np.sqrt(w)[:, None, None]).reshape(-1, G.shape[2])
+    return A.T @ A
+
+
+def _certificate(G: np.ndarray, M: np.ndarray) -> tuple[float, np.ndarray]:
+    """`certificate` from M(w) already formed."""
     nb = G.shape[2]
-    A = (G * np.sqrt(weights)[:, None, None]).reshape(-1, nb)
     try:
-        L = np.linalg.cholesky(A.T @ A)
+        L = np.linalg.cholesky(M)
     except np.linalg.LinAlgError:
         return -np.inf, np.full(G.shape[0], np.inf)
     X = sl.solve_triangular(L, G.reshape(-1, nb).T, lower=True, check_finite=False)
@@ -155,14 +166,15 @@ def d_optimal_weights(
     with single_blas_thread():
         check_identifiable(info)
         while True:
-            logdet, d = certificate(G, w)
+            M = _information(G, w)  # one product for the check and the inverse
+            logdet, d = _certificate(G, M)
             if nb / d.max() >= efficiency:
                 converged = True
                 break
             if it >= max_iterations:
                 break
             it += 1
-            Minv = _inverse(G, w)
+            Minv = np.linalg.inv(M)
             supp = np.flatnonzero(w > 0)
             lead = np.argpartition(d, n - n_lead)[n - n_lead :]
             pool = np.union1d(lead, supp)
@@ -172,11 +184,6 @@ def d_optimal_weights(
                 _exchange(G, w, Minv, k, l)
             w /= w.sum()
     return DOptimalDesign(w, d, logdet, nb, it, converged, time.perf_counter() - t0)
-
-
-def _inverse(G: np.ndarray, w: np.ndarray) -> np.ndarray:
-    A = (G * np.sqrt(w)[:, None, None]).reshape(-1, G.shape[2])
-    return np.linalg.inv(A.T @ A)
 
 
 def _exchange(G: np.ndarray, w: np.ndarray, Minv: np.ndarray, k: int, l: int) -> None:
@@ -190,12 +197,12 @@ def _exchange(G: np.ndarray, w: np.ndarray, Minv: np.ndarray, k: int, l: int) ->
     slope = B[0, 0] + B[1, 1] + B[2, 2] - B[3, 3] - B[4, 4] - B[5, 5]  # d_k - d_l at a = 0
     if (wk == 0.0 and slope <= 0.0) or (wl == 0.0 and slope >= 0.0):
         return  # the only feasible direction does not increase log det
-    lam = np.linalg.eigvals(_SIGNS[:, None] * B).real  # log det M(a) - log det M = sum log(1+a lam)
+    lam = eigvals_real(_SIGNS[:, None] * B)  # log det M(a) - log det M = sum log(1 + a lam)
     a = optimal_step(lam.tolist(), -wk, wl)
     if a == 0.0:
         return
     C = B + np.diag(_SIGNS / a)  # Woodbury: M(a)^-1 = M^-1 - MU^T C^-1 MU
-    Minv -= MU.T @ (np.linalg.inv(C) @ MU)
+    Minv -= MU.T @ (inv(C) @ MU)
     wk, wl = wk + a, wl - a
     w[k] = wk if wk > 1e-15 else 0.0
     w[l] = wl if wl > 1e-15 else 0.0

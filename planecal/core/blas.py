@@ -9,9 +9,28 @@ when planecal is imported: its import sets ``KMP_DUPLICATE_LIB_OK`` in the envir
 
 from __future__ import annotations
 
+import sys
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from threadpoolctl import ThreadpoolController
+
+_CONTROLLERS: dict[int, ThreadpoolController] = {}
+
+
+def _controller() -> ThreadpoolController:
+    """The view threadpoolctl has of the loaded BLAS libraries (finding them walks every loaded
+    shared library: 20-60 ms, as much as one chain's D-optimal weights), found again only after a
+    module was imported since (an import can load another BLAS: scipy.linalg brings its own)."""
+    from threadpoolctl import ThreadpoolController
+
+    n = len(sys.modules)
+    if n not in _CONTROLLERS:
+        _CONTROLLERS.clear()
+        _CONTROLLERS[n] = ThreadpoolController()
+    return _CONTROLLERS[n]
+
 
 def single_blas_thread():
     """Context manager limiting BLAS to one thread, where the work is launched."""
-    from threadpoolctl import threadpool_limits
-
-    return threadpool_limits(limits=1, user_api="blas")
+    return _controller().limit(limits=1, user_api="blas")
