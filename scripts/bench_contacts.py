@@ -2,8 +2,10 @@
 
 Plays N contacts per chain at seeded random table targets with the default injected errors
 and prints, with the machine it ran on: wall seconds per contact (planning included),
-simulated seconds per contact, the split by phase, and the outcomes. Target: <= 1 s wall per
-contact on the 2-core development machine (shared: timings are noisy).
+simulated seconds per contact, the split by phase, and the outcomes; and the physics' own rate
+(MuJoCo steps per CPU second of the scene while the robot stands), the limit of any controller,
+with each chain's CPU cost per contact against it. Target (issue 27): <= 0.5 s of one core per
+contact on the 2-core development machine (shared: report the load with the timings).
 
     .venv/bin/python scripts/bench_contacts.py --targets 20 --chains left right
 """
@@ -33,6 +35,7 @@ def bench_chain(side: str, n: int, seed: int, error_seed: int) -> dict:
     robot = sim.SimRobot(sim.build_scene(GeometricErrors.sample(error_seed)))
     robot.stand()
     setup_s = time.perf_counter() - t0
+    rate = robot.physics_rate()  # the standing robot: the limit of the scene
     targets = sim.random_targets(robot.scene.bench, side, n, seed)
     phase_s = np.zeros(len(PHASES))
     period = sim.ContactConfig().control_period_s
@@ -63,11 +66,23 @@ def bench_chain(side: str, n: int, seed: int, error_seed: int) -> dict:
         "setup_s": setup_s,
         **summary.to_json_dict(),
         "cpu_s_per_contact": cpu / n,
+        "physics_steps_per_cpu_s": rate,
+        "physics_real_time_factor": rate * robot.scene.model.opt.timestep,
         "failure_details": failures,
         "wall_s_per_contact_median": float(np.median(walls)),
         "episode_wall_s_per_contact": float(np.mean(walls)),
         "planning_s_per_contact": summary.wall_s_per_contact - float(np.mean(walls)),
         "sim_s_per_phase": dict(zip(PHASES, (phase_s / n).round(3).tolist())),
+    } | _physics_ratio(cpu / n, summary.sim_s_per_contact, rate * robot.scene.model.opt.timestep)
+
+
+def _physics_ratio(cpu_s: float, sim_s: float, physics_factor: float) -> dict:
+    """A contact's CPU seconds against what the physics alone needs for its simulated time."""
+    physics_s = sim_s / physics_factor
+    return {
+        "physics_only_s_per_contact": physics_s,
+        "cpu_over_physics": cpu_s / physics_s,
+        "real_time_factor_per_core": sim_s / cpu_s,
     }
 
 
@@ -109,6 +124,12 @@ def main() -> int:
             f"{r['sim_s_per_contact'] / r['wall_s_per_contact']:.1f}x"
         )
         print(
+            f"       physics alone (standing): {r['physics_steps_per_cpu_s']:.0f} steps per CPU s"
+            f" = {r['physics_real_time_factor']:.1f}x real time; the contact: "
+            f"{r['real_time_factor_per_core']:.1f}x real time per core, "
+            f"{r['cpu_over_physics']:.1f}x the physics' own cost"
+        )
+        print(
             "       simulated s per phase: "
             + ", ".join(f"{k} {v:.2f}" for k, v in r["sim_s_per_phase"].items() if v)
         )
@@ -129,7 +150,9 @@ def main() -> int:
     print(
         f"total: {ok}/{n} ok ({100 * ok / n:.1f} %), cpu "
         f"{np.mean([r['cpu_s_per_contact'] for r in out['chains']]):.3f} s/contact, wall "
-        f"{np.mean([r['wall_s_per_contact'] for r in out['chains']]):.3f} s/contact, load "
+        f"{np.mean([r['wall_s_per_contact'] for r in out['chains']]):.3f} s/contact, "
+        f"{np.median([r['cpu_over_physics'] for r in out['chains']]):.1f}x the physics' own "
+        f"cost (median over the chains), load "
         f"{os.getloadavg()[0]:.2f}"
     )
     return 0

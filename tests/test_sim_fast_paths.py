@@ -68,3 +68,13 @@ def test_the_monitor_reads_a_contact_free_step_as_table_contacts_does(robot):
     assert m._samples == 2 and m._force_sum == 0.0
     m.check()
     assert m.period_force_n == 0.0
+
+
+def test_the_physics_rate_is_measured_on_a_copy_of_the_state(robot):
+    d = robot.scene.data
+    before = (d.time, d.qpos.copy(), d.qvel.copy(), d.ctrl.copy())
+    rate = robot.physics_rate(steps=50, repeats=2)
+    assert 0.0 < rate < 1e7  # steps per CPU second
+    assert d.time == before[0]
+    for now, then in zip((d.qpos, d.qvel, d.ctrl), before[1:]):
+        assert np.array_equal(now, then)

@@ -101,6 +101,23 @@ class SimRobot:
         """Advance the simulation ``n`` MuJoCo steps."""
         mujoco.mj_step(self.scene.model, self.scene.data, nstep=n)
 
+    def physics_rate(self, steps: int = 2000, repeats: int = 3) -> float:
+        """MuJoCo steps per CPU second of this scene from its current state (the best of
+        ``repeats`` runs of ``steps`` steps, on a copy: the robot's own state is untouched).
+        Taken while the robot stands, it is the limit of any controller on this scene: a
+        played second costs at least 1 / (rate * timestep) CPU seconds."""
+        import time
+
+        m = self.scene.model
+        best = 0.0
+        for _ in range(repeats):
+            d = mujoco.MjData(m)
+            mujoco.mj_copyData(d, m, self.scene.data)
+            t = time.process_time()
+            mujoco.mj_step(m, d, nstep=steps)
+            best = max(best, steps / max(time.process_time() - t, 1e-9))
+        return best
+
     def encoders(self) -> np.ndarray:
         """One sample of the 32 joint encoders [rad] (scene order): noise, then quantisation."""
         sc = self.scene
