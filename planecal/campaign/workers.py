@@ -176,6 +176,18 @@ class _Player:
             compliance,
         )
 
+    def holds(
+        self,
+        side: str,
+        row: int,
+        models: list[tuple[str, dict[str, float], dict[str, float] | None]],
+        seed: int,
+    ) -> list[Hold]:
+        """`hold` of one row with each (label, errors, compliance) in turn: one job per row, so
+        that its route is certified once whichever worker plays it (each hold stands the robot
+        with the row's own noise stream: the same holds as one job per model)."""
+        return [self.hold(side, row, label, errors, seed, c) for label, errors, c in models]
+
     def run(self, job: tuple):
         kind, *args = job
         return getattr(self, kind)(*args)
@@ -199,8 +211,9 @@ def _run_in_worker(job: tuple):
 
 
 class Players:
-    """Plays jobs (``("contact", side, row, seed)`` or ``("hold", side, row, label, errors,
-    seed)``) on ``workers`` processes, or in this process with one; `close` ends them.
+    """Plays jobs (``("contact", side, row, seed)``, ``("hold", side, row, label, errors,
+    seed)`` or ``("holds", side, row, [(label, errors, compliance), ...], seed)``) on
+    ``workers`` processes, or in this process with one; `close` ends them.
 
     Args:
         spec: what each player's robot is built from.

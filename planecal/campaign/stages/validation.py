@@ -63,7 +63,8 @@ def touch_validation(
     all three models, or ``max_attempts_factor * wanted`` were tried: a posture the robot
     cannot hold (balance, self-collision) is replaced by the next, as an experimenter would;
     every attempt is recorded and counted in ``failed``. The holds are played on ``players``
-    (`planecal.campaign.workers.Players`) in batches, every chain's at once: first ``wanted``
+    (`planecal.campaign.workers.Players`, one job per row and its three models) in batches,
+    every chain's at once: first ``wanted``
     rows per chain, then as many more as postures are still missing. A batch never holds more
     rows than the chain still needs, so the rows tried are the ones going down the list one
     at a time would try, whatever the number of workers.
@@ -109,17 +110,17 @@ def touch_validation(
     while any(batch.values()):
         todo = [(s, row) for s in sides for row in batch[s]]
         done = {(s, row): folder.held(s, row, key) for s, row in todo}
-        jobs = [
-            ("hold", s, row, label, dict(errors.values), seed, compliance.get(label))
-            for s, row in todo
-            if done[(s, row)] is None
-            for label, errors in models.items()
+        held_models = [
+            (label, dict(errors.values), compliance.get(label)) for label, errors in models.items()
+        ]
+        jobs = [  # one job per row: its route is certified once, whatever the worker count
+            ("holds", s, row, held_models, seed) for s, row in todo if done[(s, row)] is None
         ]
         results = players.run(jobs)
         for side, row in todo:
             rec = done[(side, row)]
             if rec is None:
-                rec = ValidationRecord(side, row, {label: next(results) for label in models}, key)
+                rec = ValidationRecord(side, row, dict(zip(models, next(results))), key)
                 work.write_json(f"validation/{side}_{row:05d}.json", rec.to_json_dict())
             per_side[side].append(rec)
             held[side] += rec.held_by_all(models)
