@@ -74,6 +74,7 @@ nav:
       - Seeds study: results/seeds.md
       - Noise study: results/noise.md
       - Timings and benchmarks: results/timings.md
+      - Speed (issue 27): results/speed.md
       - Test suite: results/test-suite.md
   - API reference:
       - planecal: reference/planecal.md
