@@ -26,6 +26,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from planecal.campaign.folder import CampaignFolder
 from planecal.core.atomic import atomic_write_text
 from planecal.core.machine import machine_line
 
@@ -93,7 +94,8 @@ def main() -> int:
             print(f"error: the campaign exited {done.returncode}", file=sys.stderr)
             return 1
         usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-        report = json.loads((out / "report.json").read_text())
+        folder = CampaignFolder(out)
+        report = folder.require(folder.report(), "report.json")
     timings = report["timings_s"]
     factor = physics["real_time_factor"]
     stages = {k: v for k, v in timings.items() if k not in ("total", "this_run")}

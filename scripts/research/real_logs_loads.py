@@ -108,7 +108,7 @@ def run_candidate(train: dict, val: dict, groups, prior, seed=0) -> dict:
     return out
 
 
-def load(side, which, robot, normal, force, groups) -> np.ndarray:
+def log_postures(side, which, robot, normal, force, groups) -> np.ndarray:
     """The postures of ``<side>_<which>.csv`` as candidate (force, groups) needs them."""
     path = reference_logs_dir() / f"{side}_{which}.csv"
     if force is None and groups is not None:  # today's elastic: gravity rule
@@ -139,8 +139,8 @@ def main() -> None:
             if args.only and k not in args.only:
                 continue
             t0 = time.process_time()
-            train = {s: load(s, "train", robot, normal[s], force, groups) for s in sides}
-            val = {s: load(s, "validation", robot, normal[s], force, groups) for s in sides}
+            train = {s: log_postures(s, "train", robot, normal[s], force, groups) for s in sides}
+            val = {s: log_postures(s, "validation", robot, normal[s], force, groups) for s in sides}
             res = run_candidate(train, val, groups, prior, args.seed)
             cpu = time.process_time() - t0
             for side, r in res.items():
