@@ -172,6 +172,7 @@ class CollisionScene:
         pairs = np.array([(cp.first, cp.second) for cp in self.geom.collisionPairs])
         self._first, self._second = pairs[:, 0], pairs[:, 1]
         self._sphere_center, self._sphere_radius = self._bounding_spheres()
+        self._pair_radius = self._sphere_radius[self._first] + self._sphere_radius[self._second]
         allowed = {side: set(self._allowed_pairs(side)) for side in ("left", "right")}
         self._table_pairs: dict[str | None, np.ndarray] = {
             side: np.array([k for k in range(self._n_self, len(pairs)) if k not in allowed[side]])
@@ -268,7 +269,8 @@ class CollisionScene:
         """Smallest exact distance over ``pairs`` and its pair, visiting pairs by bound (pairs
         farther than ``cap`` are not computed: ``cap`` is returned when none is nearer)."""
         best, best_k = cap, -1
-        for k in pairs[np.argsort(bound[pairs], kind="stable")]:
+        near = pairs[bound[pairs] <= cap + BOUND_SLACK_M]  # the others are never visited
+        for k in near[np.argsort(bound[near], kind="stable")]:
             if bound[k] > best + BOUND_SLACK_M:
                 break
             d = self._lower[k] = self._pair_distance(k)
@@ -287,17 +289,22 @@ class CollisionScene:
         contact_side: str | None,
         cap_m: float = np.inf,
         hand_cap_m: float | None = None,
+        dense: bool = False,
     ) -> Clearance:
         """Smallest self and table distances [m] at a free-flyer configuration; the fingertips
         of ``contact_side`` may touch the table (None: no hand is touching, every pair counts).
         Distances are exact below ``cap_m`` and read ``cap_m`` above it (a cheap threshold
         test: far pairs are never computed). With ``hand_cap_m``, the hands' distance to the
-        table too (exact below that cap; only meaningful when no hand touches)."""
+        table too (exact below that cap; only meaningful when no hand touches). ``dense``:
+        every pair computed exactly, none skipped by a bound (the reference that the bounds
+        are tested against)."""
         side = None if contact_side is None else get_chain(contact_side).side
         pin.updateGeometryPlacements(
             self.model, self.data, self.geom, self._gd, np.asarray(q_free_flyer, dtype=float)
         )
         bound = self._bounds()
+        if dense:
+            bound = np.full(len(bound), -np.inf)
         self_m, k_self = self._smallest(self._self_pairs, bound, cap_m)
         table_m, k_table = self._smallest(self._table_pairs[side], bound, cap_m)
         if hand_cap_m is None:
@@ -310,22 +317,22 @@ class CollisionScene:
     def _bounds(self) -> np.ndarray:
         """Lower bound [m] of every pair's distance at the current placements: the larger of
         its bounding spheres' distance and its last exact distance less the motion since."""
-        R = np.array([M.rotation for M in self._gd.oMg])
-        centers = np.einsum("gij,gj->gi", R, self._sphere_center) + np.array(
-            [M.translation for M in self._gd.oMg]
+        H = np.array([M.homogeneous for M in self._gd.oMg])  # one read per placement
+        R = H[:, :3, :3]
+        c = self._sphere_center
+        centers = (
+            R[:, :, 0] * c[:, :1] + R[:, :, 1] * c[:, 1:2] + R[:, :, 2] * c[:, 2:] + H[:, :3, 3]
         )
-        r = self._sphere_radius
-        bound = (
-            np.linalg.norm(centers[self._first] - centers[self._second], axis=1)
-            - r[self._first]
-            - r[self._second]
-        )
+        first, second = self._first, self._second
+        d = centers.take(first, axis=0) - centers.take(second, axis=0)  # take: 3x [first]
+        bound = np.sqrt(np.einsum("pi,pi->p", d, d)) - self._pair_radius
         if self._last is not None:
             R0, c0 = self._last
             chord = np.sqrt(np.clip(3.0 - np.einsum("gij,gij->g", R, R0), 0.0, None))
-            moved = np.linalg.norm(centers - c0, axis=1) + chord * r + 1e-9
-            self._lower -= moved[self._first] + moved[self._second]
-            bound = np.maximum(bound, self._lower)
+            e = centers - c0
+            moved = np.sqrt(np.einsum("gi,gi->g", e, e)) + chord * self._sphere_radius + 1e-9
+            self._lower -= moved[first] + moved[second]
+            np.maximum(bound, self._lower, out=bound)
         self._last = (R, centers)
         return bound
 

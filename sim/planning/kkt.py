@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from scipy.linalg.lapack import dposv as _dposv
 
 from planecal.sim.vec import norm
 
@@ -53,6 +54,47 @@ def bounded_kkt(
         fixed |= bad
         v = np.linalg.solve(K, rhs)[:n]
     return v
+
+
+def diagonal_kkt(
+    h: np.ndarray, g: np.ndarray, A: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    """`bounded_kkt` for a diagonal ``H = diag(h)`` (the sole projection's: damping and the
+    posture pull only), by the Schur complement: ``(A H^-1 A' + 1e-10 I) mu = A H^-1 g - b``, a
+    (m, m) system instead of the (n + m, n + m) one, with the same regularisation and the same
+    passes over the violated bounds; the same solution to rounding (~1e-16 relative)."""
+    AHi = A / h
+    S = AHi @ A.T
+    S.reshape(-1)[:: S.shape[0] + 1] += 1e-10
+    v = (g - A.T @ _spd_solve(S, AHi @ g - b)) / h
+    lo_tol, hi_tol = lo - 1e-12, hi + 1e-12
+    bad = (v < lo_tol) | (v > hi_tol)
+    if not bad.any():
+        return v
+    free = np.ones(h.shape[0], dtype=bool)
+    v_fixed = np.zeros(h.shape[0])
+    for _ in range(8):
+        v_fixed[bad] = np.clip(v[bad], lo[bad], hi[bad])
+        free &= ~bad
+        Af, hf, gf = A[:, free], h[free], g[free]
+        AHi = Af / hf
+        S = AHi @ Af.T
+        S.reshape(-1)[:: S.shape[0] + 1] += 1e-10
+        v = v_fixed.copy()
+        v[free] = (gf - Af.T @ _spd_solve(S, AHi @ gf - (b - A @ v_fixed))) / hf
+        bad = free & ((v < lo_tol) | (v > hi_tol))
+        if not bad.any():
+            break
+    return v
+
+
+def _spd_solve(S: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """``S^-1 r`` for a symmetric positive definite ``S`` (LAPACK's Cholesky solve: a fifth of
+    ``np.linalg.solve``'s ~12 us of call overhead on a 12 x 12 system)."""
+    c, x, info = _dposv(S, r)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dposv: leading minor {info} not positive definite")
+    return x
 
 
 @functools.cache

@@ -22,6 +22,7 @@ import pinocchio as pin
 
 from planecal.models import get_chain
 from planecal.models.chains import classify_joint
+from planecal.sim.planning.motion_checks import MotionChecks
 from planecal.sim.planning.motion_segment import free_duration, joint_segment
 from planecal.sim.planning.motion_types import (
     ContactMotion,
@@ -31,10 +32,9 @@ from planecal.sim.planning.motion_types import (
 )
 from planecal.sim.planning.planning_model import PlanningModel
 from planecal.sim.planning.stance import standing_configuration
-from planecal.sim.planning.support import polygon_margin_m, support_polygon
+from planecal.sim.planning.support import inward_normals, support_polygon
 from planecal.sim.planning.types import WholeBodyIKConfig
 from planecal.sim.planning.whole_body_ik import WholeBodyIK
-from planecal.sim.planning.zmp import feet_wrenches, floor_cop
 
 if TYPE_CHECKING:  # an annotation only: planecal.sim.config checks the scene's hip flexibility
     from planecal.sim.config import ContactConfig
@@ -42,19 +42,12 @@ if TYPE_CHECKING:  # an annotation only: planecal.sim.config checks the scene's 
 MAX_TORQUE_RATIO = 1.0
 """Largest gravity torque of an arm joint, as a fraction of its effort limit, that a goal or
 transfer posture may need (above it the servo saturates and the arm sags)."""
-PATH_TORQUE_RATIO = 0.95
-"""Largest gravity torque of the torso's and the touching arm's joints (fraction of the effort
-limit) along the motion: MuJoCo clamps the servo at the limit, and a saturated torso or arm
-sags onto the table (every transfer pose over 100 % for the torso hit the table at 100-370 N in
-a quick campaign; the played ones held 43-98 %)."""
 TRANSFER_TOL = (1e-4, 1e-3)
 """Accuracy ([m], [rad]) the transfer pose needs: it only has to be above the goal."""
 MAX_SOLE_ERROR_M = 1e-5
 """Largest sole error [m, rad] a certified motion's waypoints may leave (the welds absorb ~um)."""
 CHECK_PER_WAYPOINT = 2
 """Checked samples per waypoint interval (25 ms: under 15 mm of hand travel at full speed)."""
-CLEARANCE_CAP_M = 0.01
-"""Clearances are computed exactly below this [m] (the reported worst clearance is capped)."""
 RAISED_M = 0.15
 """Extra height [m] of the raised route's via pose above the transfer pose."""
 DESCENT_SAMPLES = 12
@@ -65,7 +58,7 @@ torso; the legs and torso first, then the arms; through a pose with the hand `RA
 (over the table's edge)."""
 
 
-class MotionPlanner:
+class MotionPlanner(MotionChecks):
     """Plans and certifies contact motions on a planning model (no MuJoCo).
 
     Args:
@@ -76,6 +69,10 @@ class MotionPlanner:
         limits: what a certified motion keeps to.
         support: (k, 2) support polygon (CCW, world) the centre of pressure is checked against
             (default: the nominal footprints' hull).
+        dense: the reference certificate: every pair's distance computed exactly at every
+            sample and the soles projected by the general IK step (the fast one skips the pairs
+            its bounds prove far and solves the projection's diagonal KKT system); the tests
+            and ``scripts/verify_pool.py`` check the fast one against it.
     """
 
     def __init__(
@@ -85,23 +82,32 @@ class MotionPlanner:
         collision,
         limits: MotionLimitsConfig | None = None,
         support: np.ndarray | None = None,
+        dense: bool = False,
     ):
         self.planning = planning
+        self.dense = dense
         self.o = MotionTimingConfig.of(options)
         self.collision = collision
         self.limits = limits = limits or MotionLimitsConfig()
-        self.ik = WholeBodyIK(planning, WholeBodyIKConfig(limit_margin_rad=limits.joint_margin_rad))
+        self.ik = WholeBodyIK(
+            planning, WholeBodyIKConfig(limit_margin_rad=limits.joint_margin_rad), reference=dense
+        )
         if support is None:
             support = support_polygon(planning.bench).vertices_xy_m
         self.support = np.asarray(support, dtype=float)
+        self._support_normals = inward_normals(self.support)
+        self._stance: np.ndarray | None = None
         self._data = planning.model.createData()
         self._effort = planning.model.effortLimit.copy()
 
     # ---- postures ------------------------------------------------------------------------
 
     def standing_configuration(self) -> np.ndarray:
-        """The stance every contact starts from (`SimRobot.standing_configuration`)."""
-        return standing_configuration(self.planning, self.ik)
+        """The stance every contact starts from (`SimRobot.standing_configuration`; computed
+        once: the same projection from the same posture)."""
+        if self._stance is None:
+            self._stance = standing_configuration(self.planning, self.ik)
+        return self._stance.copy()
 
     def transfer_posture(self, side: str, q_goal: np.ndarray):
         """The posture with the hand above the goal along the table normal, at the transfer
@@ -313,88 +319,3 @@ class MotionPlanner:
         for _, way in self._segments(q_start, waypoints, durations_s):
             samples += self._between(way)
         return samples
-
-    def _postures_fault(
-        self, postures: list[np.ndarray], side: str, touching: str | None, worst: dict
-    ) -> tuple[str, str] | None:
-        """Limits and torques of every posture first, then their clearances."""
-        r = self.planning
-        names = [j for j in r.joint_names if j.startswith(("torso_", f"arm_{side}_"))]
-        idx = [r.idx_v(j) for j in names]
-        margin = self.limits.joint_margin_rad
-        for q in postures:
-            bad = [j for j in r.out_of_limits(q, margin) if not j.startswith("gripper")]
-            if bad:
-                return "motion_joint_limit", (
-                    f"the path comes within {1e3 * margin:.0f} mrad of the limits of {bad}"
-                )
-            tau = pin.computeGeneralizedGravity(r.model, self._data, q)
-            ratios = np.abs(tau[idx] / self._effort[idx])
-            worst["torque"] = max(worst["torque"], float(ratios.max()))
-            k = int(np.argmax(ratios))
-            if ratios[k] > PATH_TORQUE_RATIO:
-                return "motion_torque", (
-                    f"{names[k]} at {100 * ratios[k]:.0f} % of its effort limit on the path"
-                )
-        cap = max(CLEARANCE_CAP_M, self.limits.clearance_m)
-        hand_cap = None if touching else self.limits.hand_table_clearance_m
-        for q in postures:
-            c = self.collision.clearance(q, touching, cap_m=cap, hand_cap_m=hand_cap)
-            worst["clear"] = min(worst["clear"], c.min_m)
-            if c.hand_table_m < self.limits.hand_table_clearance_m:
-                return "motion_collision", (
-                    f"{c.hand_table_pair[0]} "
-                    f"{1e3 * c.hand_table_m:.0f} mm over the table "
-                    f"in the free motion (< "
-                    f"{1e3 * self.limits.hand_table_clearance_m:.0f})"
-                )
-            if c.self_m < self.limits.clearance_m:
-                return "motion_collision", (
-                    f"{c.self_pair[0]} and {c.self_pair[1]} "
-                    f"{1e3 * c.self_m:.1f} mm apart on the path"
-                )
-            if c.table_m < self.limits.clearance_m:
-                return "motion_collision", (
-                    f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from the table on the path"
-                )
-        return None
-
-    def _cop_fault(
-        self, samples: list[np.ndarray], dt: float, worst: dict
-    ) -> tuple[str, str] | None:
-        """The centre of pressure of the timed samples (inertia included) inside the feet."""
-        if len(samples) < 3:
-            return None
-        T = dt * (len(samples) - 1)
-        gravity, inertia = feet_wrenches(self.planning.model, self._data, samples)
-        for g, i in zip(gravity, inertia):
-            m = self._cop_margin(pin.Force(g.vector + i.vector / T**2), worst)
-            if m < self.limits.cop_margin_m:
-                return "motion_balance", (
-                    f"centre of pressure {1e3 * m:.1f} mm inside the feet "
-                    f"on the path (< {1e3 * self.limits.cop_margin_m:.0f})"
-                )
-        return None
-
-    def _cop_margin(self, wrench_world: pin.Force, worst: dict) -> float:
-        """Margin [m] inside the feet of the floor centre of pressure of a world wrench the feet
-        apply (`floor_cop`), kept in ``worst``."""
-        m = polygon_margin_m(self.support, floor_cop(wrench_world))
-        worst["cop"] = min(worst["cop"], m)
-        return m
-
-    def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict) -> tuple[str, str] | None:
-        """At the goal under the target contact force (the table pushes the hand up)."""
-        r = self.planning
-        zero = np.zeros(r.nv)
-        tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
-        g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
-        p_hand = r.contact_pose(q_goal, side)[:3, 3]
-        f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
-        m = self._cop_margin(pin.Force(g - np.r_[f, np.cross(p_hand, f)]), worst)
-        if m < self.limits.cop_margin_m:
-            return "motion_balance", (
-                f"centre of pressure {1e3 * m:.1f} mm inside the feet "
-                f"at the goal under {self.o.target_force_n:.0f} N"
-            )
-        return None

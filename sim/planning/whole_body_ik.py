@@ -27,10 +27,8 @@ from planecal.models.chains import classify_joint
 from planecal.sim.planning.ik_tasks import IKTasks, contact_error
 from planecal.sim.planning.kkt import bounded_kkt, clamped
 from planecal.sim.planning.planning_model import PlanningModel
+from planecal.sim.planning.projection import PROJECT_STEP_TOL_RAD, project_on_soles
 from planecal.sim.planning.types import IKSolution, Task, WholeBodyIKConfig
-
-PROJECT_STEP_TOL_RAD = 1e-11
-"""`WholeBodyIK.project` stops once a step is this small (the soles are then held to ~1e-12)."""
 
 
 class WholeBodyIK(IKTasks):
@@ -39,10 +37,19 @@ class WholeBodyIK(IKTasks):
     Args:
         robot: the planning model (nominal or calibrated).
         options: weights and limits.
+        reference: project on the soles with the general step (`bounded_kkt` on the whole KKT
+            system) instead of its diagonal form (`diagonal_kkt`): the same solution to
+            rounding, ~1.5x slower; what the fast form is tested against.
     """
 
-    def __init__(self, robot: PlanningModel, options: WholeBodyIKConfig | None = None):
+    def __init__(
+        self,
+        robot: PlanningModel,
+        options: WholeBodyIKConfig | None = None,
+        reference: bool = False,
+    ):
         self.robot = robot
+        self.reference = reference
         self.options = o = options or WholeBodyIKConfig()
         self.feet: list[tuple[int, pin.SE3]] = [
             (robot.frame_id(get_chain(s).foot_frame), pin.SE3(robot.bench.foot_in_world(s)))
@@ -85,6 +92,10 @@ class WholeBodyIK(IKTasks):
         self.last_scale = 1.0
         """Factor the last `step` was scaled down by to respect the step bound."""
         self._active_cache: dict[bytes, tuple] = {}
+        self._leg_active = self.active_indices(
+            "left", tuple(j for j in robot.joint_names if classify_joint(j).role == "leg")
+        )
+        """What `project` moves: the base and both legs."""
 
     @contextlib.contextmanager
     def admitting(self, q: np.ndarray, com_margin_m: float = 0.005):
@@ -296,21 +307,21 @@ class WholeBodyIK(IKTasks):
         the legs by their limits (less the margin) alone, not by the knee and hip comfort
         bounds (a motion between two comfortable postures may pass outside them)."""
         r = self.robot
-        active = self.active_indices(
-            "left", tuple(j for j in r.joint_names if classify_joint(j).role == "leg")
-        )
+        active = self._leg_active
         q0, q = q.copy(), q.copy()
         if start is not None:
             legs = self._q_of_v[active]
             q[legs[legs >= 0]] = start[legs[legs >= 0]]
             q[:7] = start[:7]
         with contextlib.nullcontext() if comfort else self._limits_only():
-            for _ in range(iterations):
-                v = self.step(q, [], active, q0, posture_weight=1.0)
-                q = pin.integrate(r.model, q, v)
-                if np.abs(v).max() < PROJECT_STEP_TOL_RAD:
-                    break
-        return q
+            if self.reference:
+                for _ in range(iterations):
+                    v = self.step(q, [], active, q0, posture_weight=1.0)
+                    q = pin.integrate(r.model, q, v)
+                    if np.abs(v).max() < PROJECT_STEP_TOL_RAD:
+                        break
+                return q
+            return project_on_soles(self, q, q0, active, iterations)
 
     @contextlib.contextmanager
     def _limits_only(self):

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from planecal.sim.planning.support import polygon_margin_m
+from planecal.sim.planning.support import inward_normals
 
 EDGE_MARGIN_M = 0.03
 """Distance [m] the planned centre of pressure keeps inside the support polygon ..."""
@@ -82,22 +82,21 @@ def cop_limited_duration(
     reach whose static CoP is near an edge has less room for the shift. Bisection: the
     shift falls monotonically with the duration."""
     gravity, inertia = feet_wrenches(model, data, path)
-    static = [floor_cop(g) for g in gravity]
-    need = [
-        0.0
-        if support is None
-        else min(edge_margin_m, polygon_margin_m(support, p) - NEAR_EDGE_SHIFT_M)
-        for p in static
-    ]
+    G = np.array([g.vector for g in gravity]).reshape(-1, 6)
+    In = np.array([i.vector for i in inertia]).reshape(-1, 6)
+    static = _floor_cops(G)
+    if support is not None:
+        corners = np.asarray(support, dtype=float)
+        normals = inward_normals(corners)
+        need = np.minimum(edge_margin_m, _margins(corners, normals, static) - NEAR_EDGE_SHIFT_M)
 
     def fits(T: float) -> bool:
-        for g, i, p0, m in zip(gravity, inertia, static, need):
-            p = floor_cop(pin.Force(g.vector + i.vector / T**2))
-            if np.linalg.norm(p - p0) > max_cop_shift_m or (
-                support is not None and polygon_margin_m(support, p) < m
-            ):
-                return False
-        return True
+        """All samples at once (`floor_cop`, `polygon_margin_m`: the same arithmetic)."""
+        p = _floor_cops(G + In / T**2)
+        d = p - static
+        if np.any(np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) > max_cop_shift_m):
+            return False
+        return support is None or not np.any(_margins(corners, normals, p) < need)
 
     lo, hi = t_min_s, max(t_min_s, 1e-3)
     if fits(lo):
@@ -108,6 +107,16 @@ def cop_limited_duration(
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if fits(mid) else (mid, hi)
     return min(hi, MAX_DURATION_S)
+
+
+def _floor_cops(W: np.ndarray) -> np.ndarray:
+    """(n, 2) `floor_cop` of (n, 6) world wrenches (linear, angular)."""
+    return np.column_stack((-W[:, 4] / W[:, 2], W[:, 3] / W[:, 2]))
+
+
+def _margins(corners: np.ndarray, normals: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """(n,) `polygon_margin_m` of (n, 2) points."""
+    return np.min(np.sum(normals * (P[:, None, :] - corners), axis=2), axis=1)
 
 
 def planned_path(
