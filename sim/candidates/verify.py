@@ -9,7 +9,10 @@
   precision, `CLEARANCE_TOLERANCE_M`) but the touching fingertips on the table;
 - joint limits with the margin, from MuJoCo's joint ranges (the URDF's);
 - the touching arm's static gravity torques within ``max_torque_ratio`` of the effort limits,
-  from MuJoCo's bias forces and joint force ranges (the generator uses Pinocchio).
+  from MuJoCo's bias forces and joint force ranges (the generator uses Pinocchio);
+- optionally (`verify_motions`), each row's motion re-certified by the reference certificate
+  (`MotionPlanner(dense=True)`: every pair's distance exact at every sample, the general IK
+  step): the fast certificate the generator uses must not have let through a motion it refuses.
 """
 
 from __future__ import annotations
@@ -23,6 +26,11 @@ from planecal.calib.model.plane_contact import build_model
 from planecal.models import Bench
 from planecal.sim.candidates.config import CandidatesConfig
 from planecal.sim.candidates.mujoco_check import MujocoCheck
+from planecal.sim.config import ContactConfig
+from planecal.sim.planning.collision import CollisionScene
+from planecal.sim.planning.motion import MotionPlanner
+from planecal.sim.planning.motion_types import ContactMotion
+from planecal.sim.planning.planning_model import PlanningModel
 from planecal.sim.planning.support import support_polygon
 
 CONTACT_TOLERANCE = 1e-6
@@ -94,6 +102,27 @@ def verify_pool(
                 rep.failures.append((int(r), f"contact {err:.3g} m from its target"))
     _check_with_mujoco(pool, config, bench, rep)
     return rep
+
+
+def verify_motions(
+    pool: Pool, config: CandidatesConfig, rows, bench: Bench | None = None
+) -> list[tuple[int, str]]:
+    """Re-plan the motion of each of ``rows`` with the reference certificate; (row, why) for
+    each one it refuses (empty: the fast certificate's verdicts stand)."""
+    bench = bench or Bench()
+    planning = PlanningModel(bench=bench)
+    planner = MotionPlanner(
+        planning, ContactConfig(), CollisionScene(bench), config.motion_limits(), dense=True
+    )
+    names = pool.joint_names.tolist()
+    failures = []
+    for r in rows:
+        q = planning.configuration(dict(zip(names, pool.q[r])), pool.base_pose[r])
+        plan = planner.plan(str(pool.chain[r]), q)
+        check = plan.check if isinstance(plan, ContactMotion) else plan
+        if not check.ok:
+            failures.append((int(r), f"reference certificate: {check.reason}: {check.detail}"))
+    return failures
 
 
 def _check_with_mujoco(
