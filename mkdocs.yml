@@ -66,6 +66,7 @@ nav:
       - Fidelity to the real TALOS: results/fidelity.md
       - Contacts in MuJoCo: results/contacts.md
       - Candidate pool and certified motions: results/candidates.md
+      - The motion certificate's cost: results/candidates-speed.md
       - Posture selection (IROC, DETMAX, random): results/selection.md
       - Identifiability and calibration core: results/identifiability.md
       - Identification, NEES and the covariance bootstrap: results/covariance.md
