@@ -176,52 +176,6 @@ def test_urdfs_load_in_pinocchio_and_carry_the_contact_frames(quick_campaign, re
         assert rms["nominal"][k] == pytest.approx(before[key], rel=1e-4)
 
 
-def test_resumed_on_one_worker_gives_the_numbers_played_on_two(quick_campaign, tmp_path):
-    """The session campaign played its contacts and holds on two processes. Delete every fourth
-    contact and validation posture (both chains' first) and every stage after the selection,
-    and resume with one worker (in this process, each contact after others than before):
-    every section of the report has the same numbers, bit for bit
-    (scripts/compare_reports.py's comparison), and only the deleted records were played
-    again."""
-    work = tmp_path / "resumed"
-    shutil.copytree(quick_campaign, work)
-    lost = []
-    for sub in ("contacts", "validation"):
-        for p in sorted((work / sub).glob("*.json"))[::4]:
-            lost.append(p.relative_to(work))
-            p.unlink()
-            p.with_suffix(".npz").unlink(missing_ok=True)
-    kept = {
-        p.relative_to(work): p.read_bytes()
-        for sub in ("contacts", "validation")
-        for p in (work / sub).glob("*.json")
-    }
-    for stage in ("experiment", "identification", "validation"):
-        (work / "stages" / f"{stage}.json").unlink()
-    rep = run_campaign(load_scenario(QUICK), work, resume=True, workers=1)
-    first = json.loads((quick_campaign / "report.json").read_text())
-    assert first["run"]["workers"] == 2 and rep["run"]["workers"] == 1
-    same = subprocess.run(
-        [
-            sys.executable,
-            str(COMPARE),
-            str(quick_campaign / "report.json"),
-            str(work / "report.json"),
-        ],
-        capture_output=True,
-        text=True,
-    )
-    assert same.returncode == 0, same.stdout[-3000:]
-    for key in ("selection", "experiment", "identification", "validation", "recovery"):
-        assert _numbers(rep[key]) == _numbers(first[key]), key
-    assert all((work / rel).read_bytes() == data for rel, data in kept.items())  # reused
-    assert all((work / rel).is_file() for rel in lost)  # played again
-    assert {rel.name.split("_")[0] for rel in lost if rel.parts[0] == "validation"} == {
-        "left",
-        "right",
-    }
-
-
 def test_the_elastic_model_on_a_rigid_robot_falls_back_to_the_geometric_fit(
     quick_campaign, tmp_path
 ):
@@ -332,17 +286,30 @@ def _campaign_cli(work: Path, *extra: str) -> subprocess.Popen:
     )
 
 
-def test_sigterm_ends_the_campaign_and_its_workers_and_it_resumes_identically(
+def test_sigterm_ends_the_campaign_and_a_resume_on_one_worker_gives_the_numbers_of_two(
     quick_campaign, tmp_path
 ):
-    """SIGTERM to the main process mid-contacts on two workers ends it as Ctrl-C does: exit 143,
-    one line, no process left; ``--resume`` then gives the session campaign's report."""
-    work = tmp_path / "terminated"
+    """The session campaign played its contacts and holds on two processes. Delete every fourth
+    contact and validation posture (both chains' first) and every stage after the selection,
+    then resume on two workers (the CLI) and send SIGTERM to the main process mid-contacts: it
+    ends as Ctrl-C does, exit 143, one line, no process left. Resume again with one worker (in
+    this process, each contact after others than before): every section of the report has the
+    session campaign's numbers, bit for bit (scripts/compare_reports.py's comparison), and only
+    the deleted records were played again. (One test, one replay: the terminated run and the
+    one-worker resume were two tests that each replayed a share of the campaign.)"""
+    work = tmp_path / "resumed"
     shutil.copytree(quick_campaign, work)
-    contacts = sorted((work / "contacts").glob("*.json"))
-    for p in contacts[len(contacts) // 2 :]:  # the second half is played again
-        p.unlink()
-        p.with_suffix(".npz").unlink(missing_ok=True)
+    lost = []
+    for sub in ("contacts", "validation"):
+        for p in sorted((work / sub).glob("*.json"))[::4]:
+            lost.append(p.relative_to(work))
+            p.unlink()
+            p.with_suffix(".npz").unlink(missing_ok=True)
+    kept = {
+        p.relative_to(work): p.read_bytes()
+        for sub in ("contacts", "validation")
+        for p in (work / sub).glob("*.json")
+    }
     for stage in ("experiment", "identification", "validation"):
         (work / "stages" / f"{stage}.json").unlink()
     (work / "report.json").unlink()
@@ -364,9 +331,13 @@ def test_sigterm_ends_the_campaign_and_its_workers_and_it_resumes_identically(
     while _session_processes(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.2)
     assert _session_processes(proc.pid) == []  # the workers and the resource tracker ended
-    resumed = _campaign_cli(work)
-    _, err = resumed.communicate(timeout=1800)
-    assert resumed.returncode == 0, err[-3000:]
+    assert not (work / "report.json").exists()
+    assert len(list((work / "contacts").glob("*.json"))) < before + sum(
+        rel.parts[0] == "contacts" for rel in lost
+    )  # terminated with contacts still to play
+    rep = run_campaign(load_scenario(QUICK), work, resume=True, workers=1)
+    first = json.loads((quick_campaign / "report.json").read_text())
+    assert first["run"]["workers"] == 2 and rep["run"]["workers"] == 1
     same = subprocess.run(
         [
             sys.executable,
@@ -378,6 +349,14 @@ def test_sigterm_ends_the_campaign_and_its_workers_and_it_resumes_identically(
         text=True,
     )
     assert same.returncode == 0, same.stdout[-3000:]
+    for key in ("selection", "experiment", "identification", "validation", "recovery"):
+        assert _numbers(rep[key]) == _numbers(first[key]), key
+    assert all((work / rel).read_bytes() == data for rel, data in kept.items())  # reused
+    assert all((work / rel).is_file() for rel in lost)  # played again
+    assert {rel.name.split("_")[0] for rel in lost if rel.parts[0] == "validation"} == {
+        "left",
+        "right",
+    }
 
 
 def test_no_campaign_module_imports_mujoco_into_calib(tmp_path):

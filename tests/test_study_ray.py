@@ -1,11 +1,13 @@
 """Studies on real Ray: a fresh local instance, and a head this module starts on 127.0.0.1 with
 token authentication on (Ray 2.61's default), ended by its process group's pid.
 
-The campaign test (the MuJoCo campaign itself through Ray, against standalone campaigns) uses a
+The campaign test (the MuJoCo campaign itself through Ray, against a standalone campaign) uses a
 scenario shrunk to the least that still identifies both chains (60 candidates, k at its floor,
 one validation posture per chain, no recording): about 3 minutes of one core per campaign on a
-quiet machine. Engine tests (cluster with token auth, error rows, resume) use the synthetic
-round trip kind, a few seconds a run.
+quiet machine, so it runs one seed (1, not the default: the seed must reach the campaign),
+with the standalone campaign (on two workers, the study's task on one) beside the study. Engine
+tests (cluster with token auth, several runs and seeds at once, error rows, resume) use the
+synthetic round trip kind, a few seconds a run.
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ SIGMA = 0.02
 STUDY = f"""\
 name = "two"
 scenario = "tiny.toml"
-seeds = [0, 1]
+seeds = [1]
 [grid]
 "experiment.encoder_sigma_deg" = [{SIGMA}]
 """
@@ -109,64 +111,74 @@ def campaign_study(tmp_path_factory) -> Path:
     return d / "study.toml"
 
 
+SEED = 1
+"""The study's one seed and the standalone campaign's (not the scenario's default, 0)."""
+
+
 @pytest.fixture(scope="module")
-def local_study(campaign_study, ray_tmp) -> Path:
-    """The two-campaign study on a fresh local Ray instance (2 CPUs), files collected."""
-    out = campaign_study.parent / "local"
-    p = _planecal("study", campaign_study, "--out", out, "--collect", env=_env(ray_tmp))
-    assert p.returncode == 0, p.stderr[-3000:]
-    return out
-
-
-def test_local_study_rows_equal_standalone_campaigns(local_study, campaign_study, ray_tmp):
-    """Campaign test: each row is what `planecal campaign` gives alone for that seed and that
-    override (both standalone campaigns run at once, as the study's two tasks did)."""
+def local_study(campaign_study, ray_tmp) -> tuple[Path, Path]:
+    """The one-campaign study on a fresh local Ray instance (2 CPUs), files collected, and the
+    same campaign run alone by `planecal campaign` on two workers at the same time (the pool is
+    built once, the second waits for the cache entry): (study folder, campaign folder)."""
     d = campaign_study.parent
     scenario = d / "standalone.toml"
     scenario.write_text(TINY + f"[experiment]\nencoder_sigma_deg = {SIGMA}\n")
-    procs = {
-        seed: subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "planecal.cli",
-                "campaign",
-                str(scenario),
-                "--seed",
-                str(seed),
-                "--out",
-                str(d / f"alone{seed}"),
-                "--quiet",
-            ],
-            env=_env(ray_tmp),
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.PIPE,
-            text=True,
-        )
-        for seed in (0, 1)
-    }
-    for p in procs.values():
-        assert p.wait(timeout=1800) == 0, p.stderr.read()[-3000:]
-    rows = _rows(local_study)
-    assert list(rows) == [
-        f"encoder_sigma_deg={SIGMA}__seed=0",
-        f"encoder_sigma_deg={SIGMA}__seed=1",
-    ]
-    alone = {}
-    for seed, run_id in zip((0, 1), rows):
-        rep = json.loads((d / f"alone{seed}" / "report.json").read_text())
-        alone[run_id] = row_from_report(run_id, rep, ["experiment.encoder_sigma_deg"])
-    assert _untimed(rows) == _untimed(alone)
-    for run_id, r in rows.items():
-        assert r["status"] == "ok" and r["experiment.encoder_sigma_deg"] == SIGMA
-        # a campaign may fall short of k per chain (its attempts are capped): not the engine's
-        assert 0 < r["contacts_succeeded"] <= r["contacts_attempted"] and r["dof"] == 114
-        assert isinstance(r["covariance_consistent"], bool)  # the campaign's bootstrap ran
-        run = local_study / "runs" / run_id
-        assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
-    assert rows[list(rows)[0]] != rows[list(rows)[1]]  # two seeds, two answers
-    md = (local_study / "report.md").read_text()
-    assert "runs: 2; finished 2, raised 0, lost 0" in md
+    alone = d / f"alone{SEED}"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "planecal.cli",
+            "campaign",
+            str(scenario),
+            "--seed",
+            str(SEED),
+            "--out",
+            str(alone),
+            "--workers",
+            "2",
+            "--quiet",
+        ],
+        env=_env(ray_tmp),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        out = d / "local"
+        p = _planecal("study", campaign_study, "--out", out, "--collect", env=_env(ray_tmp))
+        assert p.returncode == 0, p.stderr[-3000:]
+        assert proc.wait(timeout=1800) == 0, proc.stderr.read()[-3000:]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return out, alone
+
+
+def test_local_study_rows_equal_standalone_campaigns(local_study):
+    """Campaign test: the study's row (its task played the contacts on one process) is what
+    `planecal campaign` gives alone on two for that seed and that override; the run's files
+    are collected and the study's report counts it."""
+    out, alone = local_study
+    rows = _rows(out)
+    run_id = f"encoder_sigma_deg={SIGMA}__seed={SEED}"
+    assert list(rows) == [run_id]
+    rep = json.loads((alone / "report.json").read_text())
+    assert rep["seed"] == SEED and rep["run"]["workers"] == 2
+    assert _untimed(rows) == _untimed(
+        {run_id: row_from_report(run_id, rep, ["experiment.encoder_sigma_deg"])}
+    )
+    r = rows[run_id]
+    assert r["status"] == "ok" and r["seed"] == SEED and r["experiment.encoder_sigma_deg"] == SIGMA
+    # a campaign may fall short of k per chain (its attempts are capped): not the engine's
+    assert 0 < r["contacts_succeeded"] <= r["contacts_attempted"] and r["dof"] == 114
+    assert isinstance(r["covariance_consistent"], bool)  # the campaign's bootstrap ran
+    run = out / "runs" / run_id
+    assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
+    assert json.loads((run / "report.json").read_text())["run"]["workers"] == 1
+    md = (out / "report.md").read_text()
+    assert "runs: 1; finished 1, raised 0, lost 0" in md
 
 
 @pytest.fixture(scope="module")
@@ -275,6 +287,9 @@ def test_cluster_study_with_token_auth_gives_the_same_rows(ray_head, tmp_path, r
         rec = json.loads((out / "runs" / good["run_id"] / "run.json").read_text())
         assert (out / "runs" / good["run_id"] / "report.json").is_file()
         assert Path(rec["worker"]["dir"]).is_relative_to(node_cache)
+    labels = {"run_id": "", "seed": 0}
+    a, b = (_untimed(rows)[f"train=30__seed={s}"] | labels for s in (0, 1))
+    assert a != b  # two seeds, two answers (not only two labels)
     csv = (out / "results.csv").read_text().splitlines()
     assert len(csv) == 5 and csv[0].endswith("roundtrip.train,error")
     assert "train=1__seed=0 | error | Unidentifiable" in (out / "report.md").read_text()
