@@ -20,6 +20,49 @@ from planecal import (
 from planecal.commands._common import REAL_LOGS_ENV, reference_logs_dir  # noqa: E402
 from planecal.models import get_chain  # noqa: E402
 
+SHARED_SCOPES = dict.fromkeys(
+    (
+        "test_campaign.py",
+        "test_campaign_recording.py",
+        "test_recording_viewer.py",
+        "test_report_md.py",
+    ),
+    "quick_campaign",
+)
+"""Test modules that read the session's `quick` campaign: one unit of work for pytest-xdist,
+so that one worker builds the campaign (each worker has its own session fixtures)."""
+
+HEAVY_FIRST = ("test_study_ray.py", "test_campaign.py", "test_candidate_pool.py")
+"""Modules handed out first (a few minutes each on 2 cores): started last, they would be the
+suite's tail while the other worker idles."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """The heavy modules first (a stable sort: the order within a module is kept)."""
+    rank = {SHARED_SCOPES.get(m, m): i for i, m in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda it: rank.get(SHARED_SCOPES.get(it.path.name, it.path.name), len(rank)))
+
+
+try:
+    from xdist.scheduler import LoadScopeScheduling
+except ImportError:  # pytest without xdist (-p no:xdist or not installed): one process
+    LoadScopeScheduling = None
+
+if LoadScopeScheduling is not None:
+
+    class _ModuleScheduling(LoadScopeScheduling):
+        """pytest-xdist work units of one test module each (its module fixtures are built
+        once), the modules of SHARED_SCOPES together, in collection order."""
+
+        def _split_scope(self, nodeid: str) -> str:
+            module = nodeid.split("::", 1)[0]
+            return SHARED_SCOPES.get(Path(module).name, module)
+
+    def pytest_xdist_make_scheduler(config, log):
+        config.option.loadscopereorder = False  # HEAVY_FIRST's order, not by test count
+        return _ModuleScheduling(config, log)
+
+
 TALOS_LOG_JOINTS = (
     [f"arm_left_{i}_joint" for i in range(1, 8)]
     + [f"arm_right_{i}_joint" for i in range(1, 8)]

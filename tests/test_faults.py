@@ -9,6 +9,7 @@ folder it ran in nor beside its inputs. Each case fails at argument checking or 
 from __future__ import annotations
 
 import errno
+import json
 import os
 import subprocess
 import sys
@@ -84,19 +85,88 @@ def _listing(*roots: Path) -> dict[str, int]:
     return out
 
 
-def _run(argv: list[str], cwd: Path, env_extra: dict | None = None, code: str | None = None):
-    env = dict(
+def _env(cwd: Path, env_extra: dict | None = None) -> dict:
+    return dict(
         os.environ,
         PLANECAL_CACHE=str(cwd / ".." / "faults-cache"),
         COLUMNS="200",
         **(env_extra or {}),
     )
+
+
+def _run(argv: list[str], cwd: Path, env_extra: dict | None = None, code: str | None = None):
+    env = _env(cwd, env_extra)
     cmd = (
         [sys.executable, "-c", code, *argv]
         if code
         else [sys.executable, "-m", "planecal.cli", *argv]
     )
     return subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=300, env=env)
+
+
+_FORK_SERVER = textwrap.dedent("""
+    import json, os, signal, sys, traceback
+    from planecal.cli import build_parser, main
+    build_parser()  # every subcommand's imports, once, before the forks
+    for line in sys.stdin:
+        req = json.loads(line)
+        pid = os.fork()
+        if pid == 0:  # the child: one `planecal ARGV` in its folder, with its environment
+            signal.alarm(300)
+            try:
+                os.chdir(req["cwd"])
+                os.environ.clear()
+                os.environ.update(req["env"])
+                os.dup2(os.open(os.devnull, os.O_RDONLY), 0)  # not the requests' pipe
+                for fd, name in ((1, "stdout"), (2, "stderr")):
+                    os.dup2(os.open(req[name], os.O_WRONLY | os.O_CREAT | os.O_TRUNC), fd)
+                sys.argv = ["planecal", *req["argv"]]
+                code = main(req["argv"])
+            except SystemExit as e:  # argparse's usage errors, as `sys.exit(main())` exits
+                code = e.code if isinstance(e.code, int) or e.code is None else 1
+                if not isinstance(e.code, int) and e.code is not None:
+                    print(e.code, file=sys.stderr)
+            except BaseException:  # what the interpreter prints for an uncaught one
+                traceback.print_exc()
+                code = 1
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code or 0)
+        _, status = os.waitpid(pid, 0)
+        print(os.waitstatus_to_exitcode(status), flush=True)
+""")
+"""One process that imports the CLI once and forks a fresh child per case, which runs
+``planecal.cli.main`` as ``python -m planecal.cli`` would (its own folder, environment, stdout,
+stderr and exit status): the ~1.5 s of imports per case, 60-odd times, was most of this module's
+time."""
+
+
+@pytest.fixture(scope="module")
+def cli(tmp_path_factory):
+    """``run(argv, cwd)`` -> CompletedProcess of ``planecal ARGV`` in a child of the fork
+    server, its outputs kept outside ``cwd``."""
+    logs = tmp_path_factory.mktemp("cli_outputs")
+    server = subprocess.Popen(
+        [sys.executable, "-c", _FORK_SERVER],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    calls = []
+
+    def run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
+        calls.append(argv)
+        out, err = logs / f"{len(calls)}.out", logs / f"{len(calls)}.err"
+        req = {"argv": argv, "cwd": str(cwd), "env": _env(cwd), "stdout": str(out)}
+        server.stdin.write(json.dumps(req | {"stderr": str(err)}) + "\n")
+        server.stdin.flush()
+        code = server.stdout.readline()
+        assert code, "the fork server ended"
+        return subprocess.CompletedProcess(argv, int(code), out.read_text(), err.read_text())
+
+    yield run
+    server.stdin.close()
+    assert server.wait(timeout=60) == 0
 
 
 # (id, argv with {in} for the inputs folder, {q} for scenarios/quick.toml and {study} for a study
@@ -470,13 +540,13 @@ CASES = [
 
 
 @pytest.mark.parametrize("argv, expected", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_exits_2_with_one_line_and_leaves_nothing(inputs, tmp_path, argv, expected):
+def test_bad_input_exits_2_with_one_line_and_leaves_nothing(inputs, cli, tmp_path, argv, expected):
     argv = [
         a.replace("{in}", str(inputs)).replace("{q}", str(QUICK)).replace("{study}", str(STUDY))
         for a in argv
     ]
     before = _listing(tmp_path, inputs)
-    p = _run(argv, tmp_path)
+    p = cli(argv, tmp_path)
     err = p.stderr
     assert p.returncode == 2, (p.returncode, err[-3000:])
     assert "Traceback" not in err
