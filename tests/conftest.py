@@ -45,7 +45,7 @@ def pytest_collection_modifyitems(config, items):
 
 try:
     from xdist.scheduler import LoadScopeScheduling
-except ImportError:  # pytest without xdist (-p no:xdist or not installed): one process
+except ImportError:  # xdist not installed: run with `-o addopts=-ra` (no -n), one process
     LoadScopeScheduling = None
 
 if LoadScopeScheduling is not None:
