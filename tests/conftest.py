@@ -8,6 +8,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as the CLI (planecal.cli.main)
 
 import csv  # noqa: E402
+import shutil  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -19,6 +20,51 @@ from planecal import (
 )
 from planecal.commands._common import REAL_LOGS_ENV, reference_logs_dir  # noqa: E402
 from planecal.models import get_chain  # noqa: E402
+
+QUICK_SCENARIO = Path(__file__).parents[1] / "scenarios" / "quick.toml"
+
+SHARED_SCOPES = dict.fromkeys(
+    (
+        "test_campaign.py",
+        "test_campaign_recording.py",
+        "test_recording_viewer.py",
+        "test_report_md.py",
+    ),
+    "quick_campaign",
+)
+"""Test modules that read the session's `quick` campaign: one unit of work for pytest-xdist,
+so that one worker builds the campaign (each worker has its own session fixtures)."""
+
+HEAVY_FIRST = ("test_study_ray.py", "test_campaign.py", "test_candidate_pool.py")
+"""Modules handed out first (a few minutes each on 2 cores): started last, they would be the
+suite's tail while the other worker idles."""
+
+
+def pytest_collection_modifyitems(config, items):
+    """The heavy modules first (a stable sort: the order within a module is kept)."""
+    rank = {SHARED_SCOPES.get(m, m): i for i, m in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda it: rank.get(SHARED_SCOPES.get(it.path.name, it.path.name), len(rank)))
+
+
+try:
+    from xdist.scheduler import LoadScopeScheduling
+except ImportError:  # xdist not installed: run with `-o addopts=-ra` (no -n), one process
+    LoadScopeScheduling = None
+
+if LoadScopeScheduling is not None:
+
+    class _ModuleScheduling(LoadScopeScheduling):
+        """pytest-xdist work units of one test module each (its module fixtures are built
+        once), the modules of SHARED_SCOPES together, in collection order."""
+
+        def _split_scope(self, nodeid: str) -> str:
+            module = nodeid.split("::", 1)[0]
+            return SHARED_SCOPES.get(Path(module).name, module)
+
+    def pytest_xdist_make_scheduler(config, log):
+        config.option.loadscopereorder = False  # HEAVY_FIRST's order, not by test count
+        return _ModuleScheduling(config, log)
+
 
 TALOS_LOG_JOINTS = (
     [f"arm_left_{i}_joint" for i in range(1, 8)]
@@ -172,12 +218,23 @@ def quick_campaign(tmp_path_factory):
     pool goes through the cache, as in real use; set PLANECAL_CACHE to keep it between sessions.
     """
     from planecal.campaign import run_campaign
+    from planecal.core.atomic import exclusive_lock
     from planecal.scenario import load_scenario
 
-    out = tmp_path_factory.mktemp("quick_campaign")
-    run_campaign(
-        load_scenario(Path(__file__).parents[1] / "scenarios" / "quick.toml"), out, workers=2
-    )
+    if os.environ.get("PYTEST_XDIST_WORKER") is None:  # one process: its own folder
+        out = tmp_path_factory.mktemp("quick_campaign")
+        run_campaign(load_scenario(QUICK_SCENARIO), out, workers=2)
+        return out
+    # Under xdist the quick unit (SHARED_SCOPES) builds it, and a module outside that unit
+    # (tests/test_faults.py's folder cases) waits for that one build instead of a second one:
+    # the folder lives in the run's base temp, shared by its workers; tests only read it.
+    root = tmp_path_factory.getbasetemp().parent
+    out, done = root / "quick_campaign", root / "quick_campaign.done"
+    with exclusive_lock(root / "quick_campaign.lock"):
+        if not done.is_file():
+            shutil.rmtree(out, ignore_errors=True)  # a build killed half-way
+            run_campaign(load_scenario(QUICK_SCENARIO), out, workers=2)
+            done.touch()
     return out
 
 
