@@ -185,15 +185,21 @@ class ElasticChainModel(ChainModel):
     # ---- graph ---------------------------------------------------------------------------
 
     def _build(self) -> None:
+        u = ca.SX.sym("u", len(self.chain.joints) + WRENCH_SIZE)
+        th = ca.SX.sym("theta", 108 + len(self.axes))
+        self._functions(u, th, u, th)
+
+    def _functions(self, u: ca.SX, th: ca.SX, u_link: ca.SX, th_e: ca.SX) -> None:
+        """The model's CasADi functions of the inputs ``u`` and parameters ``th``, whose
+        kinematics read the link inputs ``u_link`` (15 joints, the ankle wrench) and the
+        elastic parameters ``th_e``: ``u`` and ``th`` here, expressions of them in a subclass
+        (`planecal.calib.model.loaded`: the joints deflected by their loads)."""
         ch = self.chain
-        n_geo, n_c = 108, len(self.axes)
-        u = ca.SX.sym("u", len(ch.joints) + WRENCH_SIZE)
-        th = ca.SX.sym("theta", n_geo + n_c)
-        given = ca.SX.sym("deflection", n_c)
-        R_fb, p_fb, d = self._leg(u, th, None)
-        y, T = self._upper(u, th, R_fb, p_fb)
-        R_fb2, p_fb2, _ = self._leg(u, th, given)
-        _, T_given = self._upper(u, th, R_fb2, p_fb2)
+        given = ca.SX.sym("deflection", len(self.axes))
+        R_fb, p_fb, d = self._leg(u_link, th_e, None)
+        y, T = self._upper(u_link, th_e, R_fb, p_fb)
+        R_fb2, p_fb2, _ = self._leg(u_link, th_e, given)
+        _, T_given = self._upper(u_link, th_e, R_fb2, p_fb2)
         self._fk = ca.Function("fk_" + ch.side, [u, th], [T], ["q", "theta"], ["T_foot_contact"])
         self._f = ca.Function("f_" + ch.side, [u, th], [y], ["q", "theta"], ["y"])
         self._fj = ca.Function(

@@ -154,31 +154,7 @@ class LoadedChainModel(ElasticChainModel):
             load = tau if g.kind == "compliance" else ca.sign(tau)
             dq = dq - th[n_e + k] * (mask * load)
         u_link = ca.vertcat(q + dq, u[15:21])
-        th_e = th[:n_e]
-        R_fb, p_fb, d = self._leg(u_link, th_e, None)
-        y, T = self._upper(u_link, th_e, R_fb, p_fb)
-        self._fk = ca.Function("fk_" + ch.side, [u, th], [T], ["q", "theta"], ["T_foot_contact"])
-        self._f = ca.Function("f_" + ch.side, [u, th], [y], ["q", "theta"], ["y"])
-        self._fj = ca.Function(
-            "fj_" + ch.side,
-            [u, th],
-            [y, ca.jacobian(y, u), ca.jacobian(y, th)],
-            ["q", "theta"],
-            ["y", "dy_dq", "dy_dtheta"],
-        )
-        self._deflect = ca.Function(
-            "deflection_" + ch.side, [u, th], [d], ["q", "theta"], ["deflection"]
-        )
-        given = ca.SX.sym("deflection", len(self.axes))
-        R2, p2, _ = self._leg(u_link, th_e, given)
-        _, T_given = self._upper(u_link, th_e, R2, p2)
-        self._fk_given = ca.Function(
-            "fk_given_" + ch.side,
-            [u, th, given],
-            [T_given],
-            ["q", "theta", "deflection"],
-            ["T_foot_contact"],
-        )
+        self._functions(u, th, u_link, th[:n_e])
 
     def _layout(self) -> str:
         return (
