@@ -17,7 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from planecal.core.errors import DataError
-from planecal.core.jsonio import to_jsonable
+from planecal.core.jsonio import file_digest, to_jsonable
 
 RECORD_FORMAT = 1
 """Format of a sealed record; a reader refuses a newer one."""
@@ -40,15 +40,6 @@ class CorruptRecord(DataError):
 
 class CorruptWarning(UserWarning):
     """A corrupt record or file of a campaign folder was found and is computed again."""
-
-
-def file_digest(path: Path) -> dict:
-    """``{"bytes", "sha256"}`` of a file."""
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}
 
 
 def _content_sha256(body: dict, files: dict) -> str:
@@ -132,7 +123,6 @@ __all__ = [
     "CorruptRecord",
     "CorruptWarning",
     "check_files",
-    "file_digest",
     "read_record",
     "sealed",
 ]

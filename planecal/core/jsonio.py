@@ -3,7 +3,8 @@
 Every JSON file and printout goes through `to_jsonable` (numpy values, paths, dataclasses,
 non-finite floats), and every "have the inputs changed?" key (a campaign stage's fingerprint, a
 study run's, a candidate pool's cache key) is `input_hash` of JSON-able parts, so that two equal
-inputs always give one key, whoever asks.
+inputs always give one key, whoever asks. `file_digest` is what a record that vouches for a
+file (a campaign record, a pool cache entry) says of it.
 """
 
 from __future__ import annotations
@@ -48,3 +49,14 @@ def input_hash(*parts, length: int = 16) -> str:
     """Short stable hex digest of JSON-able ``parts`` (dict keys sorted): equal inputs, one key."""
     text = json.dumps(to_jsonable(parts), sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:length]
+
+
+def file_digest(path: str | Path) -> dict:
+    """``{"bytes", "sha256"}`` of a file (read in 1 MiB blocks): what a record that vouches
+    for a file says of it (campaign records, the pool cache)."""
+    path = Path(path)
+    h = hashlib.sha256()
+    with path.open("rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return {"bytes": path.stat().st_size, "sha256": h.hexdigest()}

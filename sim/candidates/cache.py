@@ -23,7 +23,7 @@ from planecal import models
 from planecal.calib.design import pool as pool_file
 from planecal.calib.design.pool import Pool, load_pool, save_pool
 from planecal.core.atomic import atomic_file, exclusive_lock
-from planecal.core.jsonio import input_hash
+from planecal.core.jsonio import file_digest, input_hash
 from planecal.core.paths import cache_root
 from planecal.models import SRDF_PATH, URDF_PATH, Bench
 from planecal.sim.candidates.config import CandidatesConfig
@@ -97,17 +97,12 @@ class CacheWarning(UserWarning):
     """A cache entry could not be used (it is rebuilt), or another process holds it."""
 
 
-def file_digest(path: Path) -> dict:
+def pool_file_digest(path: Path) -> dict:
     """``{"entry_version", "format_version", "bytes", "sha256"}`` of a pool file."""
-    h = hashlib.sha256()
-    with path.open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
     return {
         "entry_version": ENTRY_VERSION,
         "format_version": pool_file.POOL_FORMAT_VERSION,
-        "bytes": path.stat().st_size,
-        "sha256": h.hexdigest(),
+        **file_digest(path),
     }
 
 
@@ -136,7 +131,7 @@ def read_entry(entry: Path) -> tuple[Pool, dict] | None:
         if not isinstance(stats, dict):
             raise ValueError(f"{STATS_FILE} holds no statistics")
         recorded = stats.pop("pool_file", None)
-        if recorded is not None and recorded != file_digest(pool_path):
+        if recorded is not None and recorded != pool_file_digest(pool_path):
             raise ValueError(
                 f"{POOL_FILE} is not the file {STATS_FILE} describes (size or "
                 "sha256 differ, or another entry version)"
@@ -184,7 +179,7 @@ def build_pool(
                 (entry / STATS_FILE).unlink(missing_ok=True)  # never a pool with stale stats
                 save_pool(entry / POOL_FILE, pool)
                 write_json(
-                    entry / STATS_FILE, dict(stats, pool_file=file_digest(entry / POOL_FILE))
+                    entry / STATS_FILE, dict(stats, pool_file=pool_file_digest(entry / POOL_FILE))
                 )
                 checkpoint.unlink(missing_ok=True)
                 stats["cache"] = "miss"
