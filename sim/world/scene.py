@@ -106,22 +106,48 @@ def _add_world(spec: mujoco.MjSpec, bench: Bench, truth: GeometricErrors, o: Sce
         name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1], rgba=[0.8, 0.8, 0.8, 1]
     )
     t = bench.table
-    pos, quat = matrix_to_pose(true_plane_in_world(bench, truth))
-    body = spec.worldbody.add_body(name="table", pos=pos, quat=quat)
+    _add_board(
+        spec,
+        "table",
+        TABLE,
+        "table_plane",
+        true_plane_in_world(bench, truth),
+        t.size_xy_m,
+        t.thickness_m,
+        o,
+        [0.55, 0.4, 0.3, 1],
+    )
+
+
+def _add_board(
+    spec: mujoco.MjSpec,
+    body_name: str,
+    geom_name: str,
+    site_name: str,
+    T_world_plane: np.ndarray,
+    size_xy_m: Sequence[float],
+    thickness_m: float,
+    o: SceneConfig,
+    rgba: list[float],
+) -> None:
+    """A plane as a board: a body at the plane frame ``T_world_plane`` (z out of its contact
+    face), a box behind the face with the table's contact settings, a site on the face."""
+    pos, quat = matrix_to_pose(T_world_plane)
+    body = spec.worldbody.add_body(name=body_name, pos=pos, quat=quat)
     on = 1 if o.table_collision else 0
     body.add_geom(
-        name=TABLE,
+        name=geom_name,
         type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[0, 0, -t.thickness_m / 2],
-        size=[t.size_xy_m[0] / 2, t.size_xy_m[1] / 2, t.thickness_m / 2],
+        pos=[0, 0, -thickness_m / 2],
+        size=[size_xy_m[0] / 2, size_xy_m[1] / 2, thickness_m / 2],
         contype=on,
         conaffinity=on,
         friction=[o.friction, 0.005, 0.0001],
         solref=[o.contact_solref_s, 1.0],
         solimp=[0.95, 0.99, o.contact_solimp_width_m, 0.5, 2.0],
-        rgba=[0.55, 0.4, 0.3, 1],
+        rgba=rgba,
     )
-    body.add_site(name="table_plane", size=[0.01, 0, 0])
+    body.add_site(name=site_name, size=[0.01, 0, 0])
 
 
 def plane_body_name(plane: str) -> str:
@@ -134,24 +160,19 @@ def _add_planes(
 ) -> None:
     """Each further plane as a board: a box behind its contact face at its TRUE pose (the body
     frame is the true plane frame, z out of the face), colliding as the table does."""
-    on = 1 if o.table_collision else 0
     for p in planes:
-        pos, quat = matrix_to_pose(true_further_plane_in_world(p, truth))
         name = plane_body_name(p.name)
-        body = spec.worldbody.add_body(name=name, pos=pos, quat=quat)
-        body.add_geom(
-            name=name,
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[0, 0, -p.thickness_m / 2],
-            size=[p.size_m[0] / 2, p.size_m[1] / 2, p.thickness_m / 2],
-            contype=on,
-            conaffinity=on,
-            friction=[o.friction, 0.005, 0.0001],
-            solref=[o.contact_solref_s, 1.0],
-            solimp=[0.95, 0.99, o.contact_solimp_width_m, 0.5, 2.0],
-            rgba=[0.45, 0.5, 0.6, 1],
+        _add_board(
+            spec,
+            name,
+            name,
+            f"{name}_face",
+            true_further_plane_in_world(p, truth),
+            p.size_m,
+            p.thickness_m,
+            o,
+            [0.45, 0.5, 0.6, 1],
         )
-        body.add_site(name=f"{name}_face", size=[0.01, 0, 0])
 
 
 def _add_robot_io(spec: mujoco.MjSpec, o: SceneConfig) -> list[str]:
