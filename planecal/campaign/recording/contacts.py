@@ -31,9 +31,14 @@ SERIES = {
 STEPS = ("n_touching", "phase")
 """Piecewise-constant series: logged at their changes only (and the last sample), drawn as
 steps: the same plot for a fraction of the rows."""
-FREE, RECORD = 0, 3
-"""Indices in `planecal.sim.PHASES` of the free motion (series decimated) and of the recording
-window."""
+FREE, DESCEND, RECORD = 0, 1, 3
+"""Indices in `planecal.sim.PHASES` of the free motion and the descent (series decimated) and
+of the recording window."""
+TOUCH_LEAD_S = 0.25
+"""The last this many seconds [s] of each descent are logged at the control rate, like the
+phases after it (the first touch and the admittance's transient); the rest of the descent (the
+hand nearing the table at millimetres per second, the wrist reading no force) is decimated as
+the free motion is: a third of the series' samples, which nobody reads at 125 Hz."""
 OUTCOME = ("z_mm", "tilt_deg", "peak_force_n")
 """Truth values of a played contact (its json's ``truth``), logged on the ``contact`` timeline."""
 XYZ_COLORS = ((220, 50, 50), (50, 170, 50), (50, 90, 220))
@@ -145,7 +150,7 @@ class ContactLog:
         self, key: str, z, sim_time_s: np.ndarray, own_time_s: np.ndarray, period_s: float
     ) -> None:
         phase = np.asarray(z["phase"])
-        sampled = np.union1d(_decimate(own_time_s, period_s), np.flatnonzero(phase != FREE))
+        sampled = np.union1d(_decimate(own_time_s, period_s), _control_rate(phase, own_time_s))
         for name, labels in SERIES.items():
             if name not in z:
                 continue
@@ -181,6 +186,16 @@ def _outcome(truth: dict, success: bool) -> list[float]:
 def _changes(values: np.ndarray) -> np.ndarray:
     """Indices of the first sample, every change and the last sample of a step signal."""
     return np.unique(np.r_[0, np.flatnonzero(np.diff(values)) + 1, len(values) - 1])
+
+
+def _control_rate(phase: np.ndarray, t_s: np.ndarray) -> np.ndarray:
+    """Indices logged at every control tick: past the descent, and each descent's last
+    `TOUCH_LEAD_S`."""
+    full = phase > DESCEND
+    descent = phase == DESCEND
+    for end in np.flatnonzero(descent & ~np.r_[descent[1:], False]):
+        full |= descent & (t_s <= t_s[end]) & (t_s >= t_s[end] - TOUCH_LEAD_S)
+    return np.flatnonzero(full)
 
 
 def _decimate(t_s: np.ndarray, period_s: float) -> np.ndarray:

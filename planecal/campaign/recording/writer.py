@@ -70,8 +70,10 @@ TIMELINES = {
 }
 REST_INDEX = -1
 """Index (sequence, or [s]) of the half-sitting rows on every timeline, before any data."""
-MOTION_PERIOD_S = 0.04
-"""Robot motion during the contacts is decimated to one posture per this period [s]..."""
+MOTION_PERIOD_S = 0.05
+"""Robot motion during the contacts is decimated to one posture per this period [s] (20 Hz:
+25 Hz made the `paper` recording 2 MB larger for 112 contacts, over the 28 MB it must stay
+under)..."""
 MOTION_TOL_RAD, MOTION_TOL_M = 0.002, 0.0005
 """...and a joint (the base) is logged only where it moved by more than this [rad] ([m])."""
 CONTACT_GAP_S = 0.5
