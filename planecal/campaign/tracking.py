@@ -86,8 +86,11 @@ class LoadedChain:
             self.wrench = np.asarray(measurement.ankle_wrenches[self.side], dtype=float).copy()
 
 
-TRACKING_ITERATIONS = 6
-"""Holds per validation posture at most: the first, then corrections (`hold_tracking`)."""
+TRACKING_ITERATIONS = 12
+"""Holds per validation posture at most: the first, then corrections (`hold_tracking`). Six
+left postures whose corrections still converged (1.01 mrad after the sixth hold, `paper` seed
+101, a seed nobody tuned on) counted as not held; a posture that holds stops far earlier
+(tracked to 0.05 mrad in 2-4 holds), and a diverging one still stops at once."""
 TRACKING_TOLERANCE_RAD = 5e-5
 """Largest chain-joint tracking error [rad] at which the corrections stop."""
 TRACKING_LIMIT_RAD = 1e-3
