@@ -86,11 +86,13 @@ class LoadedChain:
             self.wrench = np.asarray(measurement.ankle_wrenches[self.side], dtype=float).copy()
 
 
-TRACKING_ITERATIONS = 12
-"""Holds per validation posture at most: the first, then corrections (`hold_tracking`). Six
-left postures whose corrections still converged (1.01 mrad after the sixth hold, `paper` seed
-101, a seed nobody tuned on) counted as not held; a posture that holds stops far earlier
-(tracked to 0.05 mrad in 2-4 holds), and a diverging one still stops at once."""
+TRACKING_ITERATIONS = 6
+"""Holds per validation posture: the first, then corrections (`hold_tracking`). Held postures
+end at 0.2 mrad (median, 0.6 at most) after these six: none reaches the tolerance below."""
+TRACKING_MAX_ITERATIONS = 12
+"""Holds at most for a posture still beyond `TRACKING_LIMIT_RAD` after `TRACKING_ITERATIONS`
+while its corrections converge: on `paper` seed 101 (a seed nobody tuned on) a left posture
+at 1.01 mrad after six holds counted as not held; it holds with more."""
 TRACKING_TOLERANCE_RAD = 5e-5
 """Largest chain-joint tracking error [rad] at which the corrections stop."""
 TRACKING_LIMIT_RAD = 1e-3
@@ -122,7 +124,7 @@ def hold_tracking(
     q, detail = plan_with_chain(robot, chain_model, side, q_nom, theta)
     correction, holds = np.zeros(len(names)), 0
     best: tuple[PoseMeasurement | None, float] = (None, np.inf)
-    for holds in range(1, TRACKING_ITERATIONS + 1):
+    for holds in range(1, TRACKING_MAX_ITERATIONS + 1):
         if q is None:
             return best[0], detail, holds - 1, best[1]
         q_cmd = q.copy()
@@ -142,7 +144,8 @@ def hold_tracking(
             break
         if err < best[1]:
             best = (m, err)
-        if err < TRACKING_TOLERANCE_RAD or holds == TRACKING_ITERATIONS:
+        enough = holds >= TRACKING_ITERATIONS and best[1] <= TRACKING_LIMIT_RAD
+        if err < TRACKING_TOLERANCE_RAD or enough or holds == TRACKING_MAX_ITERATIONS:
             break  # (no re-plan after the last hold: nothing would use it)
         if holds >= 2:  # the first correction is the closure's alone
             correction += e
