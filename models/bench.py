@@ -168,6 +168,37 @@ class Bench:
 
     table: Table = field(default_factory=Table)
     gripper: Gripper = field(default_factory=Gripper)
+    planes: tuple[BenchPlane, ...] = ()
+    """Further planes beside the table (none: the table alone), each a contact plane of its
+    own: the candidates draw targets on them and the contacts push along their normals."""
+
+    def __post_init__(self):
+        planes = tuple(self.planes)
+        object.__setattr__(self, "planes", planes)
+        names = [p.name for p in planes]
+        if len(set(names)) != len(names):
+            raise PlanecalError(f"planes must have distinct names; got {', '.join(names)}")
+
+    @property
+    def plane_names(self) -> tuple[str, ...]:
+        """Every contact plane of the bench: the table first, then the further planes."""
+        return (TABLE_PLANE, *(p.name for p in self.planes))
+
+    def plane(self, name: str) -> BenchPlane:
+        """The further plane ``name`` (the table is not a `BenchPlane`: see `plane_in_world`)."""
+        for p in self.planes:
+            if p.name == name:
+                return p
+        raise PlanecalError(
+            f"no further plane {name!r} on the bench; valid: "
+            f"{', '.join(self.plane_names[1:]) or 'none (the table alone)'}"
+        )
+
+    def plane_in_world(self, name: str = TABLE_PLANE) -> np.ndarray:
+        """4x4 nominal frame (on the contact face, z out of it) of contact plane ``name``."""
+        if name == TABLE_PLANE:
+            return self.table.plane_in_world()
+        return self.plane(name).plane_in_world()
 
     def foot_in_world(self, side: str) -> np.ndarray:
         """4x4 standing placement of ``<side>_sole_link``: flat on the floor at half-sitting."""

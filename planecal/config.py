@@ -113,7 +113,7 @@ class BenchConfig:
         return tuple(p.plane() for p in self.planes)
 
     def bench(self) -> Bench:
-        """The nominal bench: table and gripper."""
+        """The nominal bench: table, gripper and further planes."""
         return Bench(
             Table(
                 center_xy_m=self.table_center_xy_m,
@@ -121,6 +121,7 @@ class BenchConfig:
                 size_xy_m=self.table_size_xy_m,
             ),
             Gripper(self.contact_depth_m, self.fingertip_radius_m, self.fingertip_circle_m),
+            self.further_planes(),
         )
 
 

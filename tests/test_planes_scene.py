@@ -31,7 +31,7 @@ def test_scene_planes_stand_where_the_scenario_puts_them():
     sc = load_scenario(THREE)
     planes = sc.bench.further_planes()
     scene = sim.build_scene(bench=sc.bench.bench(), planes=planes)
-    plain = sim.build_scene(bench=sc.bench.bench())
+    plain = sim.build_scene(bench=sc.bench.bench(), planes=())
     mujoco.mj_forward(scene.model, scene.data)
     assert scene.model.ngeom == plain.model.ngeom + len(planes)
     for p in planes:

@@ -18,7 +18,8 @@ import numpy as np
 
 from planecal.core.atomic import atomic_file
 from planecal.core.errors import DataError, PlanecalError
-from planecal.models import CHAIN_NAMES, get_chain
+from planecal.models import CHAIN_NAMES, TABLE_PLANE, get_chain
+from planecal.models.bench import PLANE_NAME
 
 POOL_FORMAT_VERSION = 1
 
@@ -52,6 +53,10 @@ class Pool:
         yaw_rad: (N,) yaw of the contact frame about the plane normal [rad].
         attempt: (N,) the attempt index that produced each candidate (with the seed, chain and
             target, it reproduces it).
+        target_plane: (T,) the plane each target lies on ("table" or a further plane's name,
+            `planecal.models.BenchPlane`; its ``targets`` row is in that plane's frame), or
+            None: every target is on the table (a table-only pool, whose file has no such
+            array).
     """
 
     joint_names: np.ndarray
@@ -68,12 +73,27 @@ class Pool:
     clearance_m: np.ndarray
     yaw_rad: np.ndarray
     attempt: np.ndarray
+    target_plane: np.ndarray | None = None
 
     def __post_init__(self):
         _validate(self, "pool")
 
     def __len__(self) -> int:
         return int(self.q.shape[0])
+
+    @property
+    def plane_names(self) -> tuple[str, ...]:
+        """The planes the targets lie on, the table first, then in order of first use."""
+        if self.target_plane is None:
+            return (TABLE_PLANE,)
+        names = dict.fromkeys([TABLE_PLANE, *self.target_plane.tolist()])
+        return tuple(names)
+
+    def row_planes(self) -> np.ndarray:
+        """(N,) the plane each candidate touches ("table" throughout a table-only pool)."""
+        if self.target_plane is None:
+            return np.full(len(self), TABLE_PLANE, dtype=PLANE_DTYPE)
+        return self.target_plane[self.target].astype(PLANE_DTYPE)
 
     def rows_of(self, side: str) -> np.ndarray:
         """Row indices of the candidates of one chain."""
@@ -135,7 +155,12 @@ _PER_ROW = {
     "yaw_rad": 0,
     "attempt": 0,
 }
-KEYS = tuple(f.name for f in fields(Pool))
+KEYS = tuple(f.name for f in fields(Pool) if f.name != "target_plane")
+"""The arrays every pool file holds."""
+OPTIONAL_KEYS = ("target_plane",)
+"""The arrays a pool file holds only when set (a pool on several planes)."""
+PLANE_DTYPE = "U32"
+"""Width of a plane name (`planecal.models.PLANE_NAME`: at most 32 characters)."""
 
 
 def _validate(pool: Pool, where: str) -> None:
@@ -166,6 +191,17 @@ def _validate(pool: Pool, where: str) -> None:
         raise DataError(f"{where}: target must be integer indices in [0, {n_t})")
     if n and np.any(pool.target_chain[pool.target] != pool.chain):
         raise DataError(f"{where}: a candidate's chain differs from its target's chain")
+    if pool.target_plane is not None:
+        tp = pool.target_plane
+        if tp.shape != (n_t,) or tp.dtype.kind != "U":
+            raise DataError(
+                f"{where}: target_plane must be a ({n_t},) string array; got {tp.dtype} {tp.shape}"
+            )
+        bad = [v for v in tp.tolist() if not PLANE_NAME.fullmatch(v)]
+        if bad:
+            raise DataError(
+                f"{where}: target_plane holds {bad[0]!r}; a plane name is a lower-case identifier"
+            )
     for key in ("q", "base_pose", "contact_offset", "plane"):
         if not np.all(np.isfinite(getattr(pool, key))):
             raise DataError(f"{where}: {key} has non-finite values")
@@ -175,7 +211,10 @@ def save_pool(path: str | Path, pool: Pool) -> Path:
     """Write ``pool`` to ``path`` atomically."""
     with atomic_file(path) as f:
         np.savez(
-            f, format_version=np.array(POOL_FORMAT_VERSION), **{k: getattr(pool, k) for k in KEYS}
+            f,
+            format_version=np.array(POOL_FORMAT_VERSION),
+            **{k: getattr(pool, k) for k in KEYS},
+            **{k: getattr(pool, k) for k in OPTIONAL_KEYS if getattr(pool, k) is not None},
         )
     return Path(path)
 
@@ -216,6 +255,8 @@ def load_pool(path: str | Path) -> Pool:
             f"reads version {POOL_FORMAT_VERSION}"
         )
     try:
-        return Pool(**{k: arrays[k] for k in KEYS})
+        return Pool(
+            **{k: arrays[k] for k in KEYS}, **{k: arrays[k] for k in OPTIONAL_KEYS if k in arrays}
+        )
     except PlanecalError as e:
         raise DataError(f"pool file {path}: {str(e).split(': ', 1)[1]}") from None

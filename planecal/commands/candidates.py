@@ -17,9 +17,10 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "candidates",
         help="candidate posture pool: whole-body contact IK with balance and collision checks",
-        description="Draw the scenario's candidate postures: for each chain and table target, "
-        "uniform random joint draws projected by IPOPT onto both feet standing, the "
-        "contact frame on the table and the CoM inside the support polygon, then "
+        description="Draw the scenario's candidate postures: for each chain and target (on "
+        "the table and on each of [bench] planes), uniform random joint draws projected by "
+        "IPOPT onto both feet standing, the contact frame on the target's plane and the CoM "
+        "inside the support polygon, then "
         "checked for joint limits and collisions. Writes DIR/pool.npz and "
         "DIR/pool_stats.json; cached under $PLANECAL_CACHE (default "
         "~/.cache/planecal).",
@@ -46,7 +47,12 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     cfg = scenario.candidates
     pool, stats = build_pool(
-        cfg, args.out, workers=args.workers, use_cache=not args.no_cache, progress=not args.quiet
+        cfg,
+        args.out,
+        scenario.bench.bench(),
+        workers=args.workers,
+        use_cache=not args.no_cache,
+        progress=not args.quiet,
     )
     if args.json:
         print_json(stats)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from planecal.core.errors import PlanecalError
-from planecal.models import CHAIN_NAMES, Bench
+from planecal.models import CHAIN_NAMES, TABLE_PLANE, Bench
 from planecal.models.statics import arm_torque_ratio
 from planecal.sim.candidates.posture_ik import REVERSED_STATUS, PoolIKConfig, PostureIK
 from planecal.sim.config import ContactConfig
@@ -113,27 +113,35 @@ def attempt_rng(seed: int, chain: str, target: int, index: int) -> np.random.Gen
 
 
 class CandidateSampler:
-    """Runs attempts: one IK solver per chain (built on first use) and one collision scene."""
+    """Runs attempts: one IK solver per chain and plane (built on first use) and one collision
+    scene (the table and the bench's further planes)."""
 
     def __init__(self, bench: Bench | None = None, settings: AttemptConfig | None = None):
         self.bench = bench or Bench()
         self.settings = settings or AttemptConfig()
         self.scene = CollisionScene(self.bench)
-        self._ik: dict[str, PostureIK] = {}
+        self._ik: dict[tuple[str, str], PostureIK] = {}
         self._planner: MotionPlanner | None = None
 
-    def ik(self, chain: str) -> PostureIK:
-        """The posture IK of ``chain``, built on first use and kept."""
-        if chain not in self._ik:
-            self._ik[chain] = PostureIK(chain, self.bench, self.settings.ik)
-        return self._ik[chain]
+    def ik(self, chain: str, plane: str = TABLE_PLANE) -> PostureIK:
+        """The posture IK of ``chain`` on contact plane ``plane``, built on first use and kept."""
+        if (chain, plane) not in self._ik:
+            self._ik[chain, plane] = PostureIK(chain, self.bench, self.settings.ik, plane=plane)
+        return self._ik[chain, plane]
 
     def attempt(
-        self, chain: str, target: int, target_xy: np.ndarray, index: int, seed: int
+        self,
+        chain: str,
+        target: int,
+        target_xy: np.ndarray,
+        index: int,
+        seed: int,
+        plane: str = TABLE_PLANE,
     ) -> Attempt:
-        """Draw, solve and check attempt ``index`` at table target ``target`` of ``chain``."""
+        """Draw, solve and check attempt ``index`` at target ``target`` of ``chain``
+        (``target_xy`` [m] in the frame of contact plane ``plane``)."""
         cpu0 = time.process_time()
-        ik = self.ik(chain)
+        ik = self.ik(chain, plane)
         sol = ik.solve(
             np.asarray(target_xy, dtype=float),
             ik.random_draw(attempt_rng(seed, chain, target, index)),
@@ -142,7 +150,7 @@ class CandidateSampler:
         t0 = time.perf_counter()
         outcome = self._ik_outcome(sol.status, sol.residual)
         if outcome is None:
-            outcome, clearance = self._check(chain, ik, sol)
+            outcome, clearance = self._check(chain, ik, sol, plane)
         return Attempt(
             chain,
             int(target),
@@ -168,7 +176,7 @@ class CandidateSampler:
             return None  # a feasible point is a candidate whatever IPOPT's optimality verdict
         return IK_REASONS.get(status, "ik_failed")
 
-    def _check(self, chain: str, ik: PostureIK, sol) -> tuple[str, float]:
+    def _check(self, chain: str, ik: PostureIK, sol, plane: str) -> tuple[str, float]:
         q_free = sol.q[ik.free]
         if np.any(q_free < ik.lower - BOUND_TOLERANCE_RAD) or np.any(
             q_free > ik.upper + BOUND_TOLERANCE_RAD
@@ -188,16 +196,19 @@ class CandidateSampler:
         if c.table_m < self.settings.min_clearance_m:
             return "table_collision", c.min_m
         if self.settings.motion is not None:
-            check = self.motion_check(chain, q_ff)
+            check = self.motion_check(chain, q_ff, plane)
             if not check.ok:
                 return check.reason, c.min_m
         return ACCEPTED, c.min_m
 
-    def motion_check(self, chain: str, q_free_flyer: np.ndarray) -> MotionCheck:
-        """Plan and certify the motion the experiment will play to this posture."""
+    def motion_check(
+        self, chain: str, q_free_flyer: np.ndarray, plane: str = TABLE_PLANE
+    ) -> MotionCheck:
+        """Plan and certify the motion the experiment will play to this posture (its hand on
+        contact plane ``plane``)."""
         if self._planner is None:
             self._planner = MotionPlanner(
                 PlanningModel(bench=self.bench), ContactConfig(), self.scene, self.settings.motion
             )
-        plan = self._planner.plan(chain, np.asarray(q_free_flyer, dtype=float))
+        plan = self._planner.plan(chain, np.asarray(q_free_flyer, dtype=float), plane=plane)
         return plan.check if isinstance(plan, ContactMotion) else plan

@@ -63,9 +63,12 @@ def _source_digest() -> str:
 def pool_key(config: CandidatesConfig, bench: Bench | None = None) -> str:
     """Hex digest naming a pool: config, bench, robot files, library versions, source code."""
     bench = bench or Bench()
+    bench_doc = dataclasses.asdict(bench)
+    if not bench.planes:
+        del bench_doc["planes"]  # a table-only pool keeps the key it had before planes existed
     doc = {
         "config": config.to_json_dict(),
-        "bench": dataclasses.asdict(bench),
+        "bench": bench_doc,
         "urdf": hashlib.sha256(URDF_PATH.read_bytes()).hexdigest(),
         "srdf": hashlib.sha256(SRDF_PATH.read_bytes()).hexdigest(),
         "versions": {

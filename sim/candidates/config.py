@@ -1,4 +1,4 @@
-"""What a candidate pool is asked to be: sizes, table targets, margins, solver limits, seed."""
+"""What a candidate pool is asked to be: sizes, targets, margins, solver limits, seed."""
 
 from __future__ import annotations
 
@@ -9,11 +9,14 @@ import numpy as np
 
 from planecal.core.errors import PlanecalError
 from planecal.core.settings import subset_of, within
-from planecal.models import CHAIN_NAMES, Bench
+from planecal.models import CHAIN_NAMES, TABLE_PLANE, Bench
 from planecal.sim.candidates.attempt import AttemptConfig
 from planecal.sim.candidates.posture_ik import PoolIKConfig
 from planecal.sim.planning.motion_types import MotionLimitsConfig
 
+PLANE_TARGET_GRID = (3, 3)
+"""Default targets per further plane: a 3 x 3 grid (its key and statistics leave it out while it
+is the default, so that a table-only pool keeps the key it had before planes existed)."""
 IK_TORQUE_HEADROOM = 0.02
 """How much tighter [effort ratio] the IK bounds the arm torques than the check after it: IPOPT
 stops within its tolerances, and the check recomputes them with Pinocchio."""
@@ -27,6 +30,10 @@ class CandidatesConfig:
         per_chain: candidates wanted per chain (the paper: 1500).
         chains: chains to generate ("left", "right").
         target_grid: (n_x, n_y) table targets per chain (the paper: 18 per chain).
+        plane_target_grid: (n_x, n_y) targets on each further plane of the bench
+            (`planecal.models.Bench.planes`), along its frame's x and y, inside
+            ``target_margin_m`` of its edges; both chains get all of them (a target no attempt
+            of a chain reaches is dropped after ``probe_attempts``, as on the table).
         target_margin_m: distance [m] kept between targets and the table's front/back edges
             (90 mm: the fingertips 55 mm from them; with the injected errors the true hand
             lands tens of mm off the plan, and 16 of 813 played contacts whose fingertips were
@@ -64,6 +71,7 @@ class CandidatesConfig:
     per_chain: int = field(default=1500, metadata=within(1, 10**6))
     chains: tuple[str, ...] = field(default=CHAIN_NAMES, metadata=subset_of(CHAIN_NAMES))
     target_grid: tuple[int, int] = field(default=(3, 6), metadata=within(1, 100))
+    plane_target_grid: tuple[int, int] = field(default=PLANE_TARGET_GRID, metadata=within(1, 100))
     target_margin_m: float = field(default=0.09, metadata=within(0.0, 1.0))
     target_lateral_m: tuple[float, float] = field(
         default=(-0.25, 0.51), metadata={**within(-2.0, 2.0), "ordered": True}
@@ -133,9 +141,35 @@ class CandidatesConfig:
         sign = 1.0 if side == "left" else -1.0
         return np.array([(x, sign * y) for x in xs for y in ys])
 
-    def quotas(self) -> list[int]:
-        """Candidates wanted from each target of a chain (the remainder goes to the first)."""
-        n_t = self.target_grid[0] * self.target_grid[1]
+    def plane_targets(self, name: str, bench: Bench) -> np.ndarray:
+        """(T, 2) targets [m] on further plane ``name`` in its plane frame, a grid (x-major)
+        inside ``target_margin_m`` of its edges (the same for both chains)."""
+        size = bench.plane(name).size_m
+        h = [0.5 * size[0] - self.target_margin_m, 0.5 * size[1] - self.target_margin_m]
+        if min(h) < 0:
+            raise PlanecalError(
+                f"plane {name!r} ({list(size)} m) has no room for targets inside the "
+                f"{self.target_margin_m} m target margin"
+            )
+        axes = [
+            np.linspace(-hk, hk, n) if n > 1 else np.zeros(1)
+            for hk, n in zip(h, self.plane_target_grid)
+        ]
+        return np.array([(x, y) for x in axes[0] for y in axes[1]])
+
+    def targets(self, side: str, bench: Bench | None = None) -> list[tuple[str, np.ndarray]]:
+        """Every target of one chain as (plane name, (x, y) [m] in that plane's frame): the
+        table's (`chain_targets`) first, then each further plane's (`plane_targets`)."""
+        bench = bench or Bench()
+        out = [(TABLE_PLANE, xy) for xy in self.chain_targets(side, bench)]
+        for p in bench.planes:
+            out += [(p.name, xy) for xy in self.plane_targets(p.name, bench)]
+        return out
+
+    def quotas(self, n_targets: int | None = None) -> list[int]:
+        """Candidates wanted from each of a chain's ``n_targets`` targets (default: the table
+        grid's; the remainder goes to the first)."""
+        n_t = self.target_grid[0] * self.target_grid[1] if n_targets is None else n_targets
         base, extra = divmod(self.per_chain, n_t)
         return [base + (1 if t < extra else 0) for t in range(n_t)]
 
@@ -148,6 +182,10 @@ class CandidatesConfig:
         """The fields, tuples as lists (what the pool key hashes and the pool statistics hold)."""
         d = asdict(self)
         d["chains"], d["target_grid"] = list(self.chains), list(self.target_grid)
+        if tuple(self.plane_target_grid) == PLANE_TARGET_GRID:
+            del d["plane_target_grid"]  # a table-only pool's key and statistics as before
+        else:
+            d["plane_target_grid"] = list(self.plane_target_grid)
         d["target_lateral_m"], d["yaw_range_deg"] = (
             list(self.target_lateral_m),
             list(self.yaw_range_deg),

@@ -1,4 +1,4 @@
-"""Generate a candidate pool: attempts scheduled per table target, run on all cores.
+"""Generate a candidate pool: attempts scheduled per target, run on all cores.
 
 Every target of a chain has a quota (``per_chain`` split over its targets). Attempts of a target
 run in rounds: a probe round (``probe_attempts``; all failed -> the target is unreachable), then
@@ -24,8 +24,8 @@ import numpy as np
 import pinocchio as pin
 from tqdm import tqdm
 
-from planecal.calib.design.pool import Pool
-from planecal.models import Bench, load_pinocchio_model
+from planecal.calib.design.pool import PLANE_DTYPE, Pool
+from planecal.models import TABLE_PLANE, Bench, load_pinocchio_model
 from planecal.sim.candidates.attempt import AttemptConfig, CandidateSampler
 from planecal.sim.candidates.config import CandidatesConfig
 from planecal.sim.candidates.stats import generation_stats
@@ -43,7 +43,7 @@ round costs one more round (a few ms of idle workers), an overlong one wasted at
 
 @dataclass
 class TargetState:
-    """Progress of one table target."""
+    """Progress of one target (on the table or on a further plane of the bench)."""
 
     chain: str
     index: int
@@ -53,6 +53,8 @@ class TargetState:
     done: int = 0
     accepted: int = 0
     status: str = "open"
+    plane: str = TABLE_PLANE
+    """The plane the target lies on (``xy_m`` is in its frame)."""
 
     def plan(self, probe: int) -> int:
         """How many more attempts this round: the first round at most the probe; while none
@@ -99,8 +101,8 @@ def _run_task(task) -> list:
     sampler = _SAMPLER
     if sampler is None:
         raise RuntimeError("no CandidateSampler in this process: _init_worker has not run")
-    chain, target, xy, indices, seed = task
-    return [sampler.attempt(chain, target, xy, i, seed) for i in indices]
+    chain, target, xy, indices, seed, plane = task
+    return [sampler.attempt(chain, target, xy, i, seed, plane) for i in indices]
 
 
 class _Runner:
@@ -161,11 +163,13 @@ def generate_pool(
         else AttemptStore()
     )
     resumed = len(store)
-    states = [
-        TargetState(side, t, xy, quota, config.max_attempts(quota))
-        for side in config.chains
-        for t, (xy, quota) in enumerate(zip(config.chain_targets(side, bench), config.quotas()))
-    ]
+    states = []
+    for side in config.chains:
+        targets = config.targets(side, bench)
+        states += [
+            TargetState(side, t, xy, quota, config.max_attempts(quota), plane=plane)
+            for t, ((plane, xy), quota) in enumerate(zip(targets, config.quotas(len(targets))))
+        ]
     bar = tqdm(
         total=sum(s.quota for s in states),
         unit="cand",
@@ -184,7 +188,7 @@ def generate_pool(
                 n = s.plan(config.probe_attempts)
                 todo = [i for i in range(s.done, s.done + n) if (s.chain, s.index, i) not in store]
                 tasks += [
-                    (s.chain, s.index, s.xy_m, todo[k : k + TASK_ATTEMPTS], config.seed)
+                    (s.chain, s.index, s.xy_m, todo[k : k + TASK_ATTEMPTS], config.seed, s.plane)
                     for k in range(0, len(todo), TASK_ATTEMPTS)
                 ]
                 s.done += n
@@ -221,11 +225,13 @@ def generate_pool(
 def assemble_pool(
     config: CandidatesConfig, bench: Bench, states: list[TargetState], store: AttemptStore
 ) -> Pool:
-    """The first ``quota`` accepted attempts of every target, chain by chain, target by target."""
-    chosen, targets, target_chain = [], [], []
+    """The first ``quota`` accepted attempts of every target, chain by chain, target by target
+    (``target_plane`` only on a bench of several planes: a table-only pool file is as before)."""
+    chosen, targets, target_chain, target_plane = [], [], [], []
     for g, s in enumerate(states):
         targets.append(s.xy_m)
         target_chain.append(s.chain)
+        target_plane.append(s.plane)
         ok = [a for a in store.of_target(s.chain, s.index, s.done) if a.accepted]
         chosen += [(g, a) for a in ok[: s.quota]]
     names = np.array(list(load_pinocchio_model().names)[1:], dtype=str)
@@ -253,4 +259,5 @@ def assemble_pool(
         clearance_m=col(lambda g, a: a.clearance_m),
         yaw_rad=col(lambda g, a: a.yaw_rad),
         attempt=np.array([a.index for _, a in chosen], dtype=np.int64).reshape(n),
+        target_plane=np.array(target_plane, dtype=PLANE_DTYPE) if bench.planes else None,
     )

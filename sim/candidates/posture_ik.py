@@ -5,8 +5,10 @@ about the half-sitting orientation) and the body joints (grippers and head held 
 Constraints:
 
 - both soles at their bench standing placements (6 + 6 equations);
-- the contact frame on the table plane at the target: height 0, contact z along the plane normal
-  (2 equations), in-plane position = target (2); yaw about the normal free or ranged;
+- the contact frame on the contact plane at the target: height 0, contact z along the plane
+  normal (2 equations), in-plane position = target (2); yaw about the normal free or ranged. The
+  plane is the table or a further plane of the bench (`planecal.models.Bench.planes`: a wall, a
+  tilted panel), its nominal frame a constant of the problem (one solver per chain and plane);
 - quasi-static balance: the CoM's ground projection inside the feet's support polygon by a margin.
   Assumption on the hand force: none. The hand first reaches its approach pose just above the
   table in position control, without contact, so the posture must balance on the feet alone; the
@@ -40,7 +42,7 @@ import pinocchio as pin
 
 from planecal.core.errors import PlanecalError
 from planecal.core.paths import cache_root
-from planecal.models import Bench, get_chain, idle_arm_posture, load_pinocchio_model
+from planecal.models import TABLE_PLANE, Bench, get_chain, idle_arm_posture, load_pinocchio_model
 from planecal.models.chains import TORSO_JOINTS, other_side
 from planecal.models.lie import ca_so3_exp
 from planecal.models.statics import arm_joint_names
@@ -87,10 +89,11 @@ class PostureIK:
     """The contact IK of one chain on a bench (see the module docstring).
 
     Args:
-        side: chain whose hand touches the table ("left" or "right").
-        bench: feet, table and gripper (default: the default bench).
+        side: chain whose hand touches the plane ("left" or "right").
+        bench: feet, table, further planes and gripper (default: the default bench).
         settings: margins, yaw range and solver limits.
         model: fixed-base Pinocchio model holding the nominal robot.
+        plane: the contact plane, "table" or one of ``bench.planes``.
     """
 
     def __init__(
@@ -99,9 +102,12 @@ class PostureIK:
         bench: Bench | None = None,
         settings: PoolIKConfig | None = None,
         model: pin.Model | None = None,
+        plane: str = TABLE_PLANE,
     ):
         self.chain = get_chain(side)
         self.bench = bench or Bench()
+        self.plane = plane
+        self._T_world_plane = self.bench.plane_in_world(plane)
         self.settings = settings or PoolIKConfig()
         self.kin = WholeBodyKinematics(model if model is not None else load_pinocchio_model())
         self.polygon = support_polygon(self.bench)
@@ -183,7 +189,7 @@ class PostureIK:
 
         def phase_solver(options: dict) -> ca.Function:
             return compiled_nlpsol(
-                f"contact_ik_{ch.side}",
+                f"contact_ik_{ch.side}" + ("" if self.plane == TABLE_PLANE else f"_{self.plane}"),
                 nlp,
                 {"print_time": False, "error_on_fail": False, **options},
                 cache_root() / "jit",
@@ -233,11 +239,11 @@ class PostureIK:
         )
 
     def _contact_in_plane(self, R_wb, p_wb, R_bt, p_bt):
-        """(R, p) of the contact frame in the table-plane frame."""
+        """(R, p) of the contact frame in the contact plane's frame."""
         T_tc = self.bench.contact_in_tool(self.chain.side)
         R_wc = R_wb @ R_bt @ ca.DM(T_tc[:3, :3])
         p_wc = p_wb + R_wb @ (p_bt + R_bt @ ca.DM(T_tc[:3, 3]))
-        P = self.bench.table.plane_in_world()
+        P = self._T_world_plane
         return ca.DM(P[:3, :3]).T @ R_wc, ca.DM(P[:3, :3]).T @ (p_wc - ca.DM(P[:3, 3]))
 
     def initial_base(self, q_ref: np.ndarray) -> np.ndarray:
@@ -253,7 +259,7 @@ class PostureIK:
         return 0.5 * (poses[0] + poses[1])
 
     def solve(self, target_xy: np.ndarray, q_ref: np.ndarray) -> PostureSolution:
-        """Posture touching the table at ``target_xy`` [m] (plane frame), near draw ``q_ref``.
+        """Posture touching the plane at ``target_xy`` [m] (plane frame), near draw ``q_ref``.
 
         Two phases: ``check_iteration`` IPOPT iterations from the draw; an unfinished solve
         whose hand is still upside down (contact z into the table) is stopped there, as

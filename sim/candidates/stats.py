@@ -11,6 +11,7 @@ import casadi as ca
 import numpy as np
 
 from planecal.calib.design.pool import Pool
+from planecal.models import TABLE_PLANE
 from planecal.sim.candidates.attempt import ACCEPTED, REJECTIONS, Attempt
 from planecal.sim.candidates.config import CandidatesConfig
 from planecal.sim.candidates.store import AttemptStore
@@ -51,6 +52,29 @@ def machine() -> dict:
     }
 
 
+def _per_plane(states, store: AttemptStore, pool: Pool) -> dict:
+    """``{"per_plane": {plane: {chain: counts}}}`` on a bench of several planes (else nothing:
+    a table-only pool's statistics as before): targets, reachable ones, attempts, accepted
+    and kept candidates of each chain on each plane."""
+    if pool.target_plane is None:
+        return {}
+    rows = pool.row_planes()
+    out: dict = {}
+    for s in states:
+        d = out.setdefault(s.plane, {}).setdefault(
+            s.chain, {"targets": 0, "reachable": 0, "attempts": 0, "accepted": 0, "in_pool": 0}
+        )
+        mine = store.of_target(s.chain, s.index, s.done)
+        d["targets"] += 1
+        d["reachable"] += int(s.status != "unreachable")
+        d["attempts"] += len(mine)
+        d["accepted"] += sum(a.accepted for a in mine)
+    for plane, chains in out.items():
+        for side, d in chains.items():
+            d["in_pool"] = int(np.sum((rows == plane) & (pool.chain == side)))
+    return {"per_plane": out}
+
+
 def generation_stats(
     config: CandidatesConfig,
     states,
@@ -87,6 +111,7 @@ def generation_stats(
                 "quota": s.quota,
                 "in_pool": min(s.accepted, s.quota),
                 "status": s.status,
+                **({} if s.plane == TABLE_PLANE else {"plane": s.plane}),
                 **outcome_counts(mine),
             }
         )
@@ -118,6 +143,7 @@ def generation_stats(
             for t in targets
             if t["status"] == "unreachable"
         ],
+        **_per_plane(states, store, pool),
         "config": config.to_json_dict(),
         "machine": machine(),
     }

@@ -259,8 +259,8 @@ class ContactEpisode(FreeMotionEpisode):
         ):
             return None
         mujoco.mj_forward(self.scene.model, self.scene.data)
-        c = table_contacts(self.scene, self.side)
-        z, roll, pitch = contact_z_roll_pitch(self.scene, self.side)
+        c = table_contacts(self.scene, self.side, self.plane)
+        z, roll, pitch = contact_z_roll_pitch(self.scene, self.side, self.plane)
         m = self.monitor
         truth = GroundTruth(
             c.on_top,

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from planecal.models import get_chain
+from planecal.models import TABLE_PLANE, get_chain
 from planecal.sim.config import ContactConfig
 from planecal.sim.control.contact_result import TimeSeries
 from planecal.sim.control.monitor import Abort, Monitor
@@ -40,8 +40,15 @@ class Episode:
         options: the knobs (control period, speeds, bounds).
     """
 
-    def __init__(self, robot: SimRobot, side: str, options: ContactConfig | None = None):
+    def __init__(
+        self,
+        robot: SimRobot,
+        side: str,
+        options: ContactConfig | None = None,
+        plane: str = TABLE_PLANE,
+    ):
         self.robot, self.side = robot, get_chain(side).side
+        self.plane = plane
         self.o = o = options or ContactConfig()
         self.scene = sc = robot.scene
         self.n_sub = max(1, int(round(o.control_period_s / sc.model.opt.timestep)))
@@ -50,7 +57,7 @@ class Episode:
         self.active = self.ik.active_indices(side)
         self.fid = robot.planning.frame_id(get_chain(side).contact_frame)
         self.estimator = WrenchEstimator(robot.planning, side)
-        self.monitor = Monitor(sc, side, o, robot.support_polygon())
+        self.monitor = Monitor(sc, side, o, robot.support_polygon(), plane)
         self.series = TimeSeries()
         self.wrench = np.zeros(6)
         self._fresh = True
@@ -58,7 +65,7 @@ class Episode:
         self._limit_ticks = 0  # consecutive ticks the IK could not move the hand (`twist_step`)
         self.phase = 0
         self.t0 = sc.data.time
-        self.normal = robot.planning.bench.table.plane_in_world()[:3, 2]
+        self.normal = robot.planning.bench.plane_in_world(plane)[:3, 2]
         g = robot.planning.bench.gripper
         self._triangle = g.fingertip_centers_in_contact()[:, :2]  # CCW
         self._triangle_normals = inward_normals(self._triangle)
@@ -90,7 +97,7 @@ class Episode:
             phase=self.phase,
             force_n=w[:3],
             moment_nm=w[3:],
-            normal_distance_m=normal_distance_m(self.scene, self.side),
+            normal_distance_m=normal_distance_m(self.scene, self.side, self.plane),
             true_force_n=m.period_force_n,
             n_touching=int(m.contacts.touching.sum()),
             encoders_rad=self.encoders,
@@ -147,7 +154,7 @@ class Episode:
         return pin.integrate(rb.planning.model, rb.q_ref, v)
 
     def height_above(self, p_goal: np.ndarray) -> float:
-        """Nominal height [m] of the contact frame above the goal, along the table normal
+        """Nominal height [m] of the contact frame above the goal, along the contact plane's normal
         (planning data at the current reference)."""
         p = self.robot.planning.data.oMf[self.fid].translation
         return float(self.normal @ (p - p_goal))

@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from planecal.models import CHAIN_NAMES
+from planecal.models import CHAIN_NAMES, TABLE_PLANE
 from planecal.sim.config import ContactConfig
 from planecal.sim.planning.support import inward_normals
 from planecal.sim.vec import cross3
@@ -62,10 +62,20 @@ class Monitor:
         side: the hand in contact.
         options: the bounds.
         support: (k, 2) support polygon of the feet in the world [m] (CCW).
+        plane: the contact plane the hand touches (the table, or a further plane's board;
+            its fingertips on any other plane are a collision).
     """
 
-    def __init__(self, scene: Scene, side: str, options: ContactConfig, support: np.ndarray):
+    def __init__(
+        self,
+        scene: Scene,
+        side: str,
+        options: ContactConfig,
+        support: np.ndarray,
+        plane: str = TABLE_PLANE,
+    ):
         self.scene, self.side, self.o = scene, side, options
+        self.plane = plane
         self.support = support
         self._normals = inward_normals(support)
         self._offsets = np.sum(self._normals * support, axis=1)
@@ -108,7 +118,7 @@ class Monitor:
             self.contacts = self._no_contact
             self._samples += 1
             return
-        self.contacts = c = table_contacts(self.scene, self.side)
+        self.contacts = c = table_contacts(self.scene, self.side, self.plane)
         self._force_sum += float(c.normal_force_n.sum())
         self._samples += 1
         if c.other_n > 0.5:

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from planecal.models import get_chain
+from planecal.models import TABLE_PLANE, get_chain
 from planecal.models.lie import rot_z, transform
 from planecal.sim.config import ContactConfig
 from planecal.sim.control.contact import ContactEpisode
@@ -109,8 +109,12 @@ def play_contact(
     goal: Goal,
     options: ContactConfig | None = None,
     limits: MotionLimitsConfig | None = None,
+    plane: str = TABLE_PLANE,
 ) -> ContactResult:
-    """From the robot's current state, play one contact towards a goal posture.
+    """From the robot's current state, play one contact towards a goal posture whose contact
+    frame lies on contact plane ``plane`` (the table, or a further plane of the robot's bench:
+    the descent, the admittance and the release go along its normal, the 3-point declaration
+    counts the fingertips on its board).
 
     The motion is planned and certified first (`planecal.sim.planning.motion`, with ``limits``:
     give the candidate pool's, so that the route is the one the pool certified). Returns a
@@ -125,7 +129,7 @@ def play_contact(
     if bad:
         return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}")
     with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
-        plan = motion_planner(robot, o, limits).plan(side, q_goal)
+        plan = motion_planner(robot, o, limits).plan(side, q_goal, plane=plane)
         if not isinstance(plan, ContactMotion):
             return _failure(side, plan.reason, plan.detail)
         return _play_planned(robot, side, plan, o)
@@ -137,7 +141,7 @@ def _play_planned(
     """Play a certified contact motion (inside the IK's admission of its goal)."""
     if not robot.has_reference:
         robot.stand()
-    return ContactEpisode(robot, side, o).run(plan)
+    return ContactEpisode(robot, side, o, plan.plane).run(plan)
 
 
 def motion_planner(

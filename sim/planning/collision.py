@@ -11,10 +11,14 @@ are removed. The bench adds:
   the URDF's own two-finger gripper fingers (``gripper_<side>_inner_*`` and
   ``gripper_<side>_fingertip_*``), which reach 0.18 m below the tool frame, 2 cm past the bench's
   contact plane: with them every contact would go through the table;
-- the table slab (a box) fixed in the world.
+- the table slab (a box) fixed in the world, and each further plane of the bench
+  (`planecal.models.Bench.planes`) as a board (a box behind its contact face).
 
-The fingertips of the contacting hand are the only robot geometry allowed to touch the table;
-every other pair must stay at least a minimum clearance apart.
+The fingertips of the contacting hand are the only robot geometry allowed to touch the table or
+a board (any of them: the contact IK keeps the fingertips of a board contact at least the target
+margin from the board's edges and the table, and the played contact declares them on its own
+plane only); every other pair must stay at least a minimum clearance apart. "table" distances
+below are to any of these fixed bodies.
 
 A query computes exact distances (GJK/EPA) only for the pairs that can hold the minimum: every
 pair's distance is bounded below by its bounding spheres' distance, and pairs are visited in the
@@ -163,11 +167,12 @@ class CollisionScene:
         self.geom.addAllCollisionPairs()
         pin.removeCollisionPairs(self.model, self.geom, str(SRDF_PATH))
         self._remove_hand_internal_pairs()
-        table_id = self._add_table()
+        fixed = [self._add_table(), *(self._add_board(p) for p in self.bench.planes)]
         self._n_self = len(self.geom.collisionPairs)
-        robot_ids = [i for i in range(len(self.geom.geometryObjects)) if i != table_id]
-        for i in robot_ids:
-            self.geom.addCollisionPair(pin.CollisionPair(i, table_id))
+        robot_ids = [i for i in range(len(self.geom.geometryObjects)) if i not in fixed]
+        for fixed_id in fixed:
+            for i in robot_ids:
+                self.geom.addCollisionPair(pin.CollisionPair(i, fixed_id))
         self._names = [g.name for g in self.geom.geometryObjects]
         pairs = np.array([(cp.first, cp.second) for cp in self.geom.collisionPairs])
         self._first, self._second = pairs[:, 0], pairs[:, 1]
@@ -235,6 +240,13 @@ class CollisionScene:
         box = coal.Box(t.size_xy_m[0], t.size_xy_m[1], t.thickness_m)
         M = pin.SE3(np.eye(3), np.array([*t.center_xy_m, t.height_m - t.thickness_m / 2]))
         return self.geom.addGeometryObject(pin.GeometryObject(TABLE_NAME, 0, 0, M, box))
+
+    def _add_board(self, plane) -> int:
+        """A further plane's board: a box behind its contact face (its plane frame's z)."""
+        T = plane.plane_in_world()
+        box = coal.Box(plane.size_m[0], plane.size_m[1], plane.thickness_m)
+        M = pin.SE3(T[:3, :3], T[:3, 3] - 0.5 * plane.thickness_m * T[:3, 2])
+        return self.geom.addGeometryObject(pin.GeometryObject(plane.name, 0, 0, M, box))
 
     def _allowed_pairs(self, contact_side: str) -> list[int]:
         """Pair indices of the touching hand's fingertips with the table."""

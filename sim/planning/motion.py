@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pinocchio as pin
 
-from planecal.models import get_chain
+from planecal.models import TABLE_PLANE, get_chain
 from planecal.models.chains import classify_joint
 from planecal.sim.planning.motion_checks import MotionChecks
 from planecal.sim.planning.motion_segment import free_duration, joint_segment
@@ -109,15 +109,16 @@ class MotionPlanner(MotionChecks):
             self._stance = standing_configuration(self.planning, self.ik)
         return self._stance.copy()
 
-    def transfer_posture(self, side: str, q_goal: np.ndarray):
-        """The posture with the hand above the goal along the table normal, at the transfer
+    def transfer_posture(self, side: str, q_goal: np.ndarray, plane: str = TABLE_PLANE):
+        """The posture with the hand off the goal along the contact plane's normal (``plane``:
+        the table or a further plane of the bench), at the transfer
         height (lower when the arm cannot reach higher), from the goal's IK branch; or the
         rejection (reason, detail). The arm alone lifts the hand where it can: the descent is
         then an arm motion, with the body and the CoM where the goal has them (a whole-body
         transfer pose left the body to be pulled to the goal's during the descent, and two
         contacts in 59 tipped the centre of pressure out of the feet there)."""
         T_goal = self.planning.contact_pose(q_goal, side)
-        n = self.planning.bench.table.plane_in_world()[:3, 2]
+        n = self.planning.bench.plane_in_world(plane)[:3, 2]
         o = self.o
         arm_only = self.ik.active_indices(side, get_chain(side).arm_joints)
         with self.ik.admitting(q_goal, com_margin_m=0.0):
@@ -166,15 +167,21 @@ class MotionPlanner(MotionChecks):
         return float(np.abs(pin.difference(r.model, q, q_goal)[body]).max())
 
     def _via(
-        self, route: str, side: str, q_start: np.ndarray, q_transfer: np.ndarray
+        self,
+        route: str,
+        side: str,
+        q_start: np.ndarray,
+        q_transfer: np.ndarray,
+        plane: str = TABLE_PLANE,
     ) -> list[np.ndarray]:
-        """The waypoints of a route (the last is the transfer posture)."""
+        """The waypoints of a route (the last is the transfer posture; the raised route's via
+        pose is `RAISED_M` further off the contact plane along its normal)."""
         if route == "direct":
             return [q_transfer]
         r = self.planning
         if route == "raised":
             T = r.contact_pose(q_transfer, side)
-            T[:3, 3] += RAISED_M * r.bench.table.plane_in_world()[:3, 2]
+            T[:3, 3] += RAISED_M * r.bench.plane_in_world(plane)[:3, 2]
             sol = self.ik.solve(side, T, q_transfer, tol_m=TRANSFER_TOL[0], tol_rad=TRANSFER_TOL[1])
             return [sol.q, q_transfer] if sol.converged else []
         arms = [r.idx_q(j) for j in r.joint_names if classify_joint(j).role == "arm"]
@@ -189,11 +196,16 @@ class MotionPlanner(MotionChecks):
     # ---- plan and certify ----------------------------------------------------------------
 
     def plan(
-        self, side: str, q_goal: np.ndarray, q_start: np.ndarray | None = None
+        self,
+        side: str,
+        q_goal: np.ndarray,
+        q_start: np.ndarray | None = None,
+        plane: str = TABLE_PLANE,
     ) -> ContactMotion | MotionCheck:
         """The first certified route from ``q_start`` (default: the stance) to a contact at
-        ``q_goal``, or why there is none (the checks every route shares fail, or the direct
-        route's first failure: what a straight motion would meet)."""
+        ``q_goal`` on contact plane ``plane``, or why there is none (the checks every route
+        shares fail, or the direct route's first failure: what a straight motion would
+        meet)."""
         side = get_chain(side).side
         q_start = self.standing_configuration() if q_start is None else q_start
         margin = self.limits.joint_margin_rad
@@ -206,17 +218,17 @@ class MotionPlanner(MotionChecks):
                 "motion_joint_limit",
                 f"goal within {1e3 * margin:.0f} mrad of the limits of {bad}",
             )
-        q_transfer = self.transfer_posture(side, q_goal)
+        q_transfer = self.transfer_posture(side, q_goal, plane)
         if isinstance(q_transfer, tuple):
             return MotionCheck(False, *q_transfer)
         worst = {"cop": np.inf, "clear": np.inf, "torque": 0.0}
-        shared = self._descent_fault(side, q_transfer, q_goal, worst)
+        shared = self._descent_fault(side, q_transfer, q_goal, worst, plane)
         if shared:
             return self._verdict(shared, "", worst)
         first: MotionCheck | None = None
         with self.ik.admitting(q_goal):
             for route in ROUTES:
-                way = self._via(route, side, q_start, q_transfer)
+                way = self._via(route, side, q_start, q_transfer, plane)
                 if not way:
                     continue
                 durations, prev = [], q_start
@@ -229,7 +241,7 @@ class MotionPlanner(MotionChecks):
                 check = self._verdict(self._route_fault(side, q_start, way, durations, w), route, w)
                 if check.ok:
                     return ContactMotion(
-                        side, q_goal.copy(), q_transfer, tuple(way), tuple(durations), check
+                        side, q_goal.copy(), q_transfer, tuple(way), tuple(durations), check, plane
                     )
                 first = first or check
         assert first is not None  # the direct route always has its waypoint
@@ -250,21 +262,27 @@ class MotionPlanner(MotionChecks):
         durations_s: list[float],
         q_goal: np.ndarray,
         route: str = "",
+        plane: str = TABLE_PLANE,
     ) -> MotionCheck:
         """Check a timed motion as it will be played (see the module docstring)."""
         worst = {"cop": np.inf, "clear": np.inf, "torque": 0.0}
-        fault = self._descent_fault(side, waypoints[-1], q_goal, worst) or self._route_fault(
+        fault = self._descent_fault(side, waypoints[-1], q_goal, worst, plane) or self._route_fault(
             side, q_start, waypoints, durations_s, worst
         )
         return self._verdict(fault, route, worst)
 
     def _descent_fault(
-        self, side: str, q_transfer: np.ndarray, q_goal: np.ndarray, worst: dict
+        self,
+        side: str,
+        q_transfer: np.ndarray,
+        q_goal: np.ndarray,
+        worst: dict,
+        plane: str = TABLE_PLANE,
     ) -> tuple[str, str] | None:
-        """What every route shares: the goal's centre of pressure under the contact force, the
-        transfer and the descent postures (limits, torques, then clearances, fingertips on
-        the table allowed)."""
-        fault = self._goal_cop_fault(q_goal, side, worst)
+        """What every route shares: the goal's centre of pressure under the contact force
+        (along the contact plane's normal), the transfer and the descent postures (limits,
+        torques, then clearances, the touching fingertips on the bench's planes allowed)."""
+        fault = self._goal_cop_fault(q_goal, side, worst, plane)
         if fault:
             return fault
         model = self.planning.model

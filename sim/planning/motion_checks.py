@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from planecal.models import TABLE_PLANE
 from planecal.sim.planning.collision import CollisionScene
 from planecal.sim.planning.motion_types import MotionLimitsConfig, MotionTimingConfig
 from planecal.sim.planning.planning_model import PlanningModel
@@ -106,18 +107,24 @@ class MotionChecks:
         worst["cop"] = min(worst["cop"], m)
         return m
 
-    def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict) -> tuple[str, str] | None:
-        """At the goal under the target contact force (the table pushes the hand up)."""
+    def _goal_cop_fault(
+        self, q_goal: np.ndarray, side: str, worst: dict, plane: str = TABLE_PLANE
+    ) -> tuple[str, str] | None:
+        """At the goal under the target contact force: the plane pushes the hand along its
+        normal (the table: up; a wall: horizontally, whose moment about the floor shifts the
+        centre of pressure by about F h / (M g), h the hand's height, where a vertical push
+        shifts it by F d / (M g), d the hand's horizontal distance)."""
         r = self.planning
         zero = np.zeros(r.nv)
         tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
-        f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
+        f = self.o.target_force_n * r.bench.plane_in_world(plane)[:3, 2]
         m = self._cop_margin(pin.Force(g - np.r_[f, np.cross(p_hand, f)]), worst)
         if m < self.limits.cop_margin_m:
             return "motion_balance", (
                 f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                 f"at the goal under {self.o.target_force_n:.0f} N"
+                + ("" if plane == TABLE_PLANE else f" on the {plane}")
             )
         return None

@@ -77,6 +77,8 @@ class ContactMotion:
         waypoints: postures the free motion goes to in turn (the last is ``q_transfer``).
         durations_s: duration [s] of each segment.
         check: its certificate.
+        plane: the contact plane the hand goes to ("table" or a further plane of the bench):
+            the played contact descends along its normal and declares its fingertips on it.
     """
 
     side: str
@@ -85,6 +87,7 @@ class ContactMotion:
     waypoints: tuple[np.ndarray, ...]
     durations_s: tuple[float, ...]
     check: MotionCheck
+    plane: str = "table"
 
     @property
     def duration_s(self) -> float:

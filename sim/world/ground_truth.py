@@ -11,7 +11,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from planecal.models import CHAIN_NAMES, get_chain
+from planecal.models import CHAIN_NAMES, TABLE_PLANE, get_chain
 from planecal.models.lie import inverse, transform, z_roll_pitch
 from planecal.sim.vec import norm
 from planecal.sim.world.scene import Scene
@@ -56,30 +56,32 @@ def body_pose(scene: Scene, body: str) -> np.ndarray:
     return transform(scene.data.xmat[b].reshape(3, 3), scene.data.xpos[b])
 
 
-def contact_in_plane(scene: Scene, side: str) -> np.ndarray:
-    """4x4 true contact frame of ``side`` in the true table-plane frame."""
-    return inverse(scene.T_world_plane) @ site_pose(scene, get_chain(side).contact_frame)
+def contact_in_plane(scene: Scene, side: str, plane: str = TABLE_PLANE) -> np.ndarray:
+    """4x4 true contact frame of ``side`` in the true frame of contact plane ``plane``."""
+    return inverse(scene.plane_frame(plane)) @ site_pose(scene, get_chain(side).contact_frame)
 
 
-def contact_z_roll_pitch(scene: Scene, side: str) -> np.ndarray:
+def contact_z_roll_pitch(scene: Scene, side: str, plane: str = TABLE_PLANE) -> np.ndarray:
     """True (z [m], roll [rad], pitch [rad]) of the contact frame in the plane frame: the
     quantities the calibration model predicts to be zero at a 3-point contact."""
-    return z_roll_pitch(contact_in_plane(scene, side))
+    return z_roll_pitch(contact_in_plane(scene, side, plane))
 
 
-def normal_distance_m(scene: Scene, side: str) -> float:
-    """True height [m] of the contact frame's origin above the true table plane."""
+def normal_distance_m(scene: Scene, side: str, plane: str = TABLE_PLANE) -> float:
+    """True height [m] of the contact frame's origin above the true plane ``plane``."""
     s = scene.contact_sites[get_chain(side).side]
-    P = scene.T_world_plane
+    P = scene.plane_frame(plane)
     return float(P[:3, 2] @ (scene.data.site_xpos[s] - P[:3, 3]))
 
 
-def table_contacts(scene: Scene, side: str) -> TableContacts:
-    """Which fingertips of ``side`` touch the table, how deep, and with what force; other
-    robot parts on the table, and robot parts touching each other.
+def table_contacts(scene: Scene, side: str, plane: str = TABLE_PLANE) -> TableContacts:
+    """Which fingertips of ``side`` touch contact plane ``plane`` (the table, or a further
+    plane's board), how deep, and with what force; other robot parts on any plane of the
+    bench (the fingertips on another plane than ``plane`` count so too), and robot parts
+    touching each other.
 
     Called after every physics step: the geom tests use the scene's precomputed index arrays
-    and only the table's contacts go through ``mj_contactForce``."""
+    and only the planes' contacts go through ``mj_contactForce``."""
     m, d = scene.model, scene.data
     touching, edge = np.zeros(3, dtype=bool), np.zeros(3, dtype=bool)
     depth, force = np.zeros(3), np.zeros(3)
@@ -87,22 +89,23 @@ def table_contacts(scene: Scene, side: str) -> TableContacts:
     if d.ncon == 0:
         return TableContacts(touching, depth, force, other, (), None, edge)
     con = d.contact
-    table, tip_of, robot = scene.table_geom, scene.tip_of_geom[side], scene.robot_geoms
+    fixed, tip_of, robot = scene.fixed_geoms, scene.tip_of_geom[side], scene.robot_geoms
+    target, normal = scene.plane_geoms[plane], scene.plane_frame(plane)[:3, 2]
     f6 = np.zeros(6)
     for k, (g0, g1) in enumerate(con.geom.tolist()):  # a few contacts: plain Python is fastest
-        if g0 != table and g1 != table:
+        if g0 not in fixed and g1 not in fixed:
             if pair is None and g0 in robot and g1 in robot:
                 pair = (m.body(m.geom_bodyid[g0]).name, m.body(m.geom_bodyid[g1]).name)
             continue
-        g = g1 if g0 == table else g0
+        on, g = (g0, g1) if g0 in fixed else (g1, g0)
         mujoco.mj_contactForce(m, d, k, f6)
-        i = tip_of.get(g)
+        i = tip_of.get(g) if on == target else None
         if i is not None:
             dist = con.dist[k]
             touching[i] = touching[i] or dist < 0 or f6[0] > 0
             depth[i] = max(depth[i], -dist)
             force[i] += f6[0]
-            edge[i] |= abs(con.frame[k, :3] @ scene.T_world_plane[:3, 2]) < EDGE_COSINE
+            edge[i] |= abs(con.frame[k, :3] @ normal) < EDGE_COSINE
         elif g in robot:
             other += f6[0]
             bodies.add(m.body(m.geom_bodyid[g]).name)

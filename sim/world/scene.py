@@ -20,8 +20,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from planecal.core.errors import PlanecalError
 from planecal.models import (
     CHAIN_NAMES,
+    TABLE_PLANE,
     Bench,
     BenchPlane,
     disabled_collision_pairs,
@@ -259,6 +261,13 @@ class Scene:
         self.enc_adr = np.array([m.sensor(f"enc_{n}").adr[0] for n in self.joint_names])
         self.index = {n: i for i, n in enumerate(self.joint_names)}
         self.table_geom = m.geom(TABLE).id
+        self.plane_geoms = {
+            TABLE_PLANE: self.table_geom,
+            **{n: m.geom(plane_body_name(n)).id for n in self.T_world_planes},
+        }
+        """Contact plane name -> its geom id (the table's top, each further plane's board)."""
+        self.fixed_geoms = frozenset(self.plane_geoms.values())
+        """Ids of the geoms of every contact plane (what a hand may push on)."""
         self.fingertips = {
             s: np.array([m.geom(fingertip_name(s, i)).id for i in range(3)]) for s in CHAIN_NAMES
         }
@@ -288,10 +297,21 @@ class Scene:
             sl = self._sensor_slices[name] = slice(s.adr[0], s.adr[0] + s.dim[0])
         return self.data.sensordata[sl]
 
+    def plane_frame(self, plane: str = TABLE_PLANE) -> np.ndarray:
+        """4x4 TRUE frame of contact plane ``plane`` in the world (z out of its face)."""
+        if plane == TABLE_PLANE:
+            return self.T_world_plane
+        if plane not in self.T_world_planes:
+            valid = ", ".join(self.plane_geoms)
+            raise PlanecalError(f"the scene has no plane {plane!r}; valid: {valid}")
+        return self.T_world_planes[plane]
+
     def set_table_collision(self, on: bool) -> None:
-        """Switch the table's collisions (off: pure position checks through the table)."""
-        self.model.geom_contype[self.table_geom] = int(on)
-        self.model.geom_conaffinity[self.table_geom] = int(on)
+        """Switch the collisions of the table and the further planes' boards (off: pure
+        position checks through them)."""
+        for g in self.plane_geoms.values():
+            self.model.geom_contype[g] = int(on)
+            self.model.geom_conaffinity[g] = int(on)
 
     def reset_welds(self) -> None:
         """Put each weld's reference at the bench's standing sole placement."""
@@ -330,13 +350,15 @@ def build_scene(
     truth: GeometricErrors | None = None,
     bench: Bench | None = None,
     options: SceneConfig | None = None,
-    planes: Sequence[BenchPlane] = (),
+    planes: Sequence[BenchPlane] | None = None,
 ) -> Scene:
     """Compile the scene of the true robot on the bench (the state is not initialised yet:
     call `planecal.sim.stand` to put the robot at a posture and settle it). ``planes``: the
-    bench's further planes, each a board at its true pose (default: the table alone)."""
+    bench's further planes, each a board at its true pose (default: ``bench.planes``; none:
+    the table alone)."""
     truth = truth or GeometricErrors.zero()
     bench = bench or Bench()
+    planes = bench.planes if planes is None else planes
     o = options or SceneConfig()
     spec = _load_spec(o.keep_visual)
     spec.option.timestep = o.timestep_s
