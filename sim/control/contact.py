@@ -360,4 +360,5 @@ class ContactEpisode(FreeMotionEpisode):
             wall_s,
             self.series.frozen(),
             ankle,
+            self.plane,
         )

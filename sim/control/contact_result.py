@@ -151,6 +151,8 @@ class ContactResult:
             the sensors' noise: what the sole applies to the leg, force [N] and moment [N m]
             about the sole origin in the sole frame (`planecal.sim.SimRobot.ankle_wrench`);
             None when nothing was recorded.
+        plane: the contact plane ("table", or a further plane of the bench: its summary
+            then names it as ``plane``; a table contact's summary is as before planes).
     """
 
     success: bool
@@ -165,6 +167,7 @@ class ContactResult:
     wall_time_s: float
     series: TimeSeries
     ankle_wrenches: dict[str, np.ndarray] | None = None
+    plane: str = "table"
 
     def __post_init__(self):
         if self.reason not in REASONS:
@@ -185,4 +188,5 @@ class ContactResult:
             else {s: np.asarray(w).tolist() for s, w in self.ankle_wrenches.items()},
             "sim_time_s": self.sim_time_s,
             "wall_time_s": self.wall_time_s,
+            **({} if self.plane == "table" else {"plane": self.plane}),
         }

@@ -97,9 +97,20 @@ def goal_configuration(robot: SimRobot, goal: Goal) -> np.ndarray:
     return q
 
 
-def _failure(side: str, reason: str, detail: str) -> ContactResult:
+def _failure(side: str, reason: str, detail: str, plane: str = TABLE_PLANE) -> ContactResult:
     return ContactResult(
-        False, reason, detail, side, None, None, None, None, 0.0, 0.0, TimeSeries().frozen()
+        False,
+        reason,
+        detail,
+        side,
+        None,
+        None,
+        None,
+        None,
+        0.0,
+        0.0,
+        TimeSeries().frozen(),
+        plane=plane,
     )
 
 
@@ -127,11 +138,13 @@ def play_contact(
     bad = robot.planning.out_of_limits(q_goal)
     bad = [j for j in bad if not j.startswith("gripper")]
     if bad:
-        return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}")
+        return _failure(
+            side, "joint_limit", f"goal posture outside the limits of {bad}", plane
+        )
     with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
         plan = motion_planner(robot, o, limits).plan(side, q_goal, plane=plane)
         if not isinstance(plan, ContactMotion):
-            return _failure(side, plan.reason, plan.detail)
+            return _failure(side, plan.reason, plan.detail, plane)
         return _play_planned(robot, side, plan, o)
 
 

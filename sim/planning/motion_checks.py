@@ -7,7 +7,7 @@ import numpy as np
 import pinocchio as pin
 
 from planecal.models import TABLE_PLANE
-from planecal.sim.planning.collision import CollisionScene
+from planecal.sim.planning.collision import TABLE_NAME, CollisionScene
 from planecal.sim.planning.motion_types import MotionLimitsConfig, MotionTimingConfig
 from planecal.sim.planning.planning_model import PlanningModel
 from planecal.sim.planning.support import polygon_margin_m
@@ -20,6 +20,11 @@ sags onto the table (every transfer pose over 100 % for the torso hit the table 
 a quick campaign; the played ones held 43-98 %)."""
 CLEARANCE_CAP_M = 0.01
 """Clearances are computed exactly below this [m] (the reported worst clearance is capped)."""
+
+
+def _from(fixed: str) -> str:
+    """Where a hand is: "over the table", or "from board <name>" (a further plane's)."""
+    return "over the table" if fixed == TABLE_NAME else f"from board {fixed!r}"
 
 
 class MotionChecks:
@@ -68,7 +73,7 @@ class MotionChecks:
             if c.hand_table_m < self.limits.hand_table_clearance_m:
                 return "motion_collision", (
                     f"{c.hand_table_pair[0]} "
-                    f"{1e3 * c.hand_table_m:.0f} mm over the table "
+                    f"{1e3 * c.hand_table_m:.0f} mm " + _from(c.hand_table_pair[1]) + " "
                     f"in the free motion (< "
                     f"{1e3 * self.limits.hand_table_clearance_m:.0f})"
                 )
@@ -79,7 +84,9 @@ class MotionChecks:
                 )
             if c.table_m < self.limits.clearance_m:
                 return "motion_collision", (
-                    f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from the table on the path"
+                    f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm "
+                    + _from(c.table_pair[1]).replace("over", "from")
+                    + " on the path"
                 )
         return None
 

@@ -54,6 +54,11 @@ class ContactRecord:
         return None if not self.truth else self.truth.get("three_point")
 
     @property
+    def plane(self) -> str:
+        """The contact plane it was played on ("table" unless its summary names another)."""
+        return str(self.details.get("plane", "table"))
+
+    @property
     def usable(self) -> bool:
         """Declared good and recorded (what the identification may use)."""
         return self.success and self.q_encoders is not None

@@ -88,7 +88,10 @@ def play_one(
     from planecal import sim
 
     stand_seeded(robot, contact_seed(seed, side, row))
-    res = sim.play_contact(robot, side, goal_of(robot, pool, row), contact_options, motion_limits)
+    plane = str(pool.row_planes()[row])  # "table" throughout a table-only pool
+    res = sim.play_contact(
+        robot, side, goal_of(robot, pool, row), contact_options, motion_limits, plane
+    )
     record = ContactRecord.from_json_dict({"side": side, "row": int(row), **res.to_json_dict()})
     return record, res.series.as_arrays()
 
