@@ -133,8 +133,9 @@ def require_table_only(sc: Scenario, what: str = "a campaign") -> None:
         names = ", ".join(p.name for p in sc.bench.planes)
         raise ScenarioError(
             f"{sc.path}: [bench] planes ({names}): {what} on planes beside the table is not "
-            "built yet (the candidate pool, the motion certificate and the contact controller "
-            "know the table only); `planecal identifiability --scenario` analyses them"
+            "built yet (the candidate pool and the contacts reach the boards, the selection, "
+            "the identification and the validation the table only); `planecal "
+            "identifiability --scenario` analyses them, `planecal candidates` draws them"
         )
 
 

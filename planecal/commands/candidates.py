@@ -87,6 +87,15 @@ def _print_summary(name: str, out: str, stats: dict) -> None:
     )
     for side, d in stats["per_chain"].items():
         print(f"  {side:<6} {d['in_pool']:>5}/{d['requested']:<5} attempts {d['attempts']:>6}")
+    for plane, chains in stats.get("per_plane", {}).items():
+        print(
+            f"  on {plane:<8} "
+            + "; ".join(
+                f"{side} {d['in_pool']} kept, {d['accepted']} accepted in {d['attempts']} "
+                f"attempts, {d['reachable']}/{d['targets']} targets reachable"
+                for side, d in chains.items()
+            )
+        )
     rej = {k: v for k, v in stats["rejected"].items() if v}
     print("  rejected: " + (", ".join(f"{k} {v}" for k, v in rej.items()) or "none"))
     st = stats["solve_time_s"]["all"]
@@ -96,7 +105,7 @@ def _print_summary(name: str, out: str, stats: dict) -> None:
             f"max {1e3 * st['max']:.1f}"
         )
     bad = [
-        f"{t['chain']} {t['index']} ({t['status']})"
+        f"{t['chain']} {t['index']}{' on ' + t['plane'] if 'plane' in t else ''} ({t['status']})"
         for t in stats["targets"]
         if t["status"] != "complete"
     ]

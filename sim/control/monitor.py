@@ -54,6 +54,12 @@ def centre_of_pressure(
     return np.array([-M[1] / F[2], M[0] / F[2]]), float(F[2])
 
 
+def _planes(names: tuple[str, ...]) -> str:
+    """What the hand hit: the table, a board by name, or both joined by "and"."""
+    said = ["the table" if n == "table" else f"board {n!r}" for n in names]
+    return " and ".join(said) or "the table"
+
+
 class Monitor:
     """Checks one hand's episode after every control tick.
 
@@ -123,7 +129,8 @@ class Monitor:
         self._samples += 1
         if c.other_n > 0.5:
             raise Abort(
-                "collision", f"{c.other_n:.1f} N of the table on {', '.join(c.other_bodies)}"
+                "collision",
+                f"{c.other_n:.1f} N of {_planes(c.other_planes)} on {', '.join(c.other_bodies)}",
             )
         if c.self_collision is not None:
             raise Abort("collision", "self-collision of {} and {}".format(*c.self_collision))

@@ -138,9 +138,7 @@ def play_contact(
     bad = robot.planning.out_of_limits(q_goal)
     bad = [j for j in bad if not j.startswith("gripper")]
     if bad:
-        return _failure(
-            side, "joint_limit", f"goal posture outside the limits of {bad}", plane
-        )
+        return _failure(side, "joint_limit", f"goal posture outside the limits of {bad}", plane)
     with robot.ik.admitting(q_goal):  # a goal from the pool may lie outside the IK's comfort
         plan = motion_planner(robot, o, limits).plan(side, q_goal, plane=plane)
         if not isinstance(plan, ContactMotion):

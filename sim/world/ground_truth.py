@@ -37,6 +37,8 @@ class TableContacts(NamedTuple):
     """A pair of robot bodies in contact with each other, if any."""
     on_edge: np.ndarray | None = None
     """(3,) bool: fingertip i touches an edge of the table top, not the top itself."""
+    other_planes: tuple[str, ...] = ()
+    """The planes ("table", a board's name) those other robot bodies touch."""
 
     @property
     def on_top(self) -> np.ndarray:
@@ -85,7 +87,7 @@ def table_contacts(scene: Scene, side: str, plane: str = TABLE_PLANE) -> TableCo
     m, d = scene.model, scene.data
     touching, edge = np.zeros(3, dtype=bool), np.zeros(3, dtype=bool)
     depth, force = np.zeros(3), np.zeros(3)
-    other, bodies, pair = 0.0, set(), None
+    other, bodies, pair, hit = 0.0, set(), None, set()
     if d.ncon == 0:
         return TableContacts(touching, depth, force, other, (), None, edge)
     con = d.contact
@@ -109,7 +111,10 @@ def table_contacts(scene: Scene, side: str, plane: str = TABLE_PLANE) -> TableCo
         elif g in robot:
             other += f6[0]
             bodies.add(m.body(m.geom_bodyid[g]).name)
-    return TableContacts(touching, depth, force, other, tuple(sorted(bodies)), pair, edge)
+            hit.add(scene.plane_of_geom[on])
+    return TableContacts(
+        touching, depth, force, other, tuple(sorted(bodies)), pair, edge, tuple(sorted(hit))
+    )
 
 
 class WeldGauge:

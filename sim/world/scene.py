@@ -266,7 +266,8 @@ class Scene:
             **{n: m.geom(plane_body_name(n)).id for n in self.T_world_planes},
         }
         """Contact plane name -> its geom id (the table's top, each further plane's board)."""
-        self.fixed_geoms = frozenset(self.plane_geoms.values())
+        self.plane_of_geom = {g: n for n, g in self.plane_geoms.items()}
+        self.fixed_geoms = frozenset(self.plane_of_geom)
         """Ids of the geoms of every contact plane (what a hand may push on)."""
         self.fingertips = {
             s: np.array([m.geom(fingertip_name(s, i)).id for i in range(3)]) for s in CHAIN_NAMES
