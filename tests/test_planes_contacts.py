@@ -167,6 +167,10 @@ def test_a_board_contact_ends_three_point_on_the_board(three):
     # labelled with its plane in the campaign's record; a table contact's record is as before
     record = ContactRecord.from_json_dict({"row": row, **r.to_json_dict()})
     assert record.plane == "front" and record.to_json_dict()["plane"] == "front"
-    table = sim.play_contact(robot, "left", goal, limits=cfg.motion_limits())
-    assert "plane" not in table.to_json_dict() and table.plane == TABLE_PLANE
+    bad = goal.copy()
+    bad[robot.planning.idx_q("arm_left_4_joint")] = 1.0  # beyond its limit at 0: not played
+    table = sim.play_contact(robot, "left", bad)
+    assert table.reason == "joint_limit" and table.plane == TABLE_PLANE
+    assert "plane" not in table.to_json_dict()
+    assert sim.play_contact(robot, "left", bad, plane="front").to_json_dict()["plane"] == "front"
     assert ContactRecord.from_json_dict({"row": row, **table.to_json_dict()}).plane == "table"
