@@ -17,9 +17,10 @@ def add_parser(sub) -> None:
     p = sub.add_parser(
         "candidates",
         help="candidate posture pool: whole-body contact IK with balance and collision checks",
-        description="Draw the scenario's candidate postures: for each chain and table target, "
-        "uniform random joint draws projected by IPOPT onto both feet standing, the "
-        "contact frame on the table and the CoM inside the support polygon, then "
+        description="Draw the scenario's candidate postures: for each chain and target (on "
+        "the table and on each of [bench] planes), uniform random joint draws projected by "
+        "IPOPT onto both feet standing, the contact frame on the target's plane and the CoM "
+        "inside the support polygon, then "
         "checked for joint limits and collisions. Writes DIR/pool.npz and "
         "DIR/pool_stats.json; cached under $PLANECAL_CACHE (default "
         "~/.cache/planecal).",
@@ -46,7 +47,12 @@ def run(args) -> int:
     scenario = load_scenario(args.scenario)
     cfg = scenario.candidates
     pool, stats = build_pool(
-        cfg, args.out, workers=args.workers, use_cache=not args.no_cache, progress=not args.quiet
+        cfg,
+        args.out,
+        scenario.bench.bench(),
+        workers=args.workers,
+        use_cache=not args.no_cache,
+        progress=not args.quiet,
     )
     if args.json:
         print_json(stats)
@@ -81,6 +87,15 @@ def _print_summary(name: str, out: str, stats: dict) -> None:
     )
     for side, d in stats["per_chain"].items():
         print(f"  {side:<6} {d['in_pool']:>5}/{d['requested']:<5} attempts {d['attempts']:>6}")
+    for plane, chains in stats.get("per_plane", {}).items():
+        print(
+            f"  on {plane:<8} "
+            + "; ".join(
+                f"{side} {d['in_pool']} kept, {d['accepted']} accepted in {d['attempts']} "
+                f"attempts, {d['reachable']}/{d['targets']} targets reachable"
+                for side, d in chains.items()
+            )
+        )
     rej = {k: v for k, v in stats["rejected"].items() if v}
     print("  rejected: " + (", ".join(f"{k} {v}" for k, v in rej.items()) or "none"))
     st = stats["solve_time_s"]["all"]
@@ -90,7 +105,7 @@ def _print_summary(name: str, out: str, stats: dict) -> None:
             f"max {1e3 * st['max']:.1f}"
         )
     bad = [
-        f"{t['chain']} {t['index']} ({t['status']})"
+        f"{t['chain']} {t['index']}{' on ' + t['plane'] if 'plane' in t else ''} ({t['status']})"
         for t in stats["targets"]
         if t["status"] != "complete"
     ]

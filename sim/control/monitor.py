@@ -10,7 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from planecal.models import CHAIN_NAMES
+from planecal.models import CHAIN_NAMES, TABLE_PLANE
 from planecal.sim.config import ContactConfig
 from planecal.sim.planning.support import inward_normals
 from planecal.sim.vec import cross3
@@ -54,6 +54,12 @@ def centre_of_pressure(
     return np.array([-M[1] / F[2], M[0] / F[2]]), float(F[2])
 
 
+def _planes(names: tuple[str, ...]) -> str:
+    """What the hand hit: the table, a board by name, or both joined by "and"."""
+    said = ["the table" if n == "table" else f"board {n!r}" for n in names]
+    return " and ".join(said) or "the table"
+
+
 class Monitor:
     """Checks one hand's episode after every control tick.
 
@@ -62,10 +68,20 @@ class Monitor:
         side: the hand in contact.
         options: the bounds.
         support: (k, 2) support polygon of the feet in the world [m] (CCW).
+        plane: the contact plane the hand touches (the table, or a further plane's board;
+            its fingertips on any other plane are a collision).
     """
 
-    def __init__(self, scene: Scene, side: str, options: ContactConfig, support: np.ndarray):
+    def __init__(
+        self,
+        scene: Scene,
+        side: str,
+        options: ContactConfig,
+        support: np.ndarray,
+        plane: str = TABLE_PLANE,
+    ):
         self.scene, self.side, self.o = scene, side, options
+        self.plane = plane
         self.support = support
         self._normals = inward_normals(support)
         self._offsets = np.sum(self._normals * support, axis=1)
@@ -108,12 +124,13 @@ class Monitor:
             self.contacts = self._no_contact
             self._samples += 1
             return
-        self.contacts = c = table_contacts(self.scene, self.side)
+        self.contacts = c = table_contacts(self.scene, self.side, self.plane)
         self._force_sum += float(c.normal_force_n.sum())
         self._samples += 1
         if c.other_n > 0.5:
             raise Abort(
-                "collision", f"{c.other_n:.1f} N of the table on {', '.join(c.other_bodies)}"
+                "collision",
+                f"{c.other_n:.1f} N of {_planes(c.other_planes)} on {', '.join(c.other_bodies)}",
             )
         if c.self_collision is not None:
             raise Abort("collision", "self-collision of {} and {}".format(*c.self_collision))

@@ -6,7 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from planecal.sim.planning.collision import CollisionScene
+from planecal.models import TABLE_PLANE
+from planecal.sim.planning.collision import TABLE_NAME, CollisionScene
 from planecal.sim.planning.motion_types import MotionLimitsConfig, MotionTimingConfig
 from planecal.sim.planning.planning_model import PlanningModel
 from planecal.sim.planning.support import polygon_margin_m
@@ -19,6 +20,11 @@ sags onto the table (every transfer pose over 100 % for the torso hit the table 
 a quick campaign; the played ones held 43-98 %)."""
 CLEARANCE_CAP_M = 0.01
 """Clearances are computed exactly below this [m] (the reported worst clearance is capped)."""
+
+
+def _from(fixed: str) -> str:
+    """Where a hand is: "over the table", or "from board <name>" (a further plane's)."""
+    return "over the table" if fixed == TABLE_NAME else f"from board {fixed!r}"
 
 
 class MotionChecks:
@@ -67,7 +73,7 @@ class MotionChecks:
             if c.hand_table_m < self.limits.hand_table_clearance_m:
                 return "motion_collision", (
                     f"{c.hand_table_pair[0]} "
-                    f"{1e3 * c.hand_table_m:.0f} mm over the table "
+                    f"{1e3 * c.hand_table_m:.0f} mm " + _from(c.hand_table_pair[1]) + " "
                     f"in the free motion (< "
                     f"{1e3 * self.limits.hand_table_clearance_m:.0f})"
                 )
@@ -78,7 +84,9 @@ class MotionChecks:
                 )
             if c.table_m < self.limits.clearance_m:
                 return "motion_collision", (
-                    f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm from the table on the path"
+                    f"{c.table_pair[0]} {1e3 * c.table_m:.1f} mm "
+                    + _from(c.table_pair[1]).replace("over", "from")
+                    + " on the path"
                 )
         return None
 
@@ -106,18 +114,24 @@ class MotionChecks:
         worst["cop"] = min(worst["cop"], m)
         return m
 
-    def _goal_cop_fault(self, q_goal: np.ndarray, side: str, worst: dict) -> tuple[str, str] | None:
-        """At the goal under the target contact force (the table pushes the hand up)."""
+    def _goal_cop_fault(
+        self, q_goal: np.ndarray, side: str, worst: dict, plane: str = TABLE_PLANE
+    ) -> tuple[str, str] | None:
+        """At the goal under the target contact force: the plane pushes the hand along its
+        normal (the table: up; a wall: horizontally, whose moment about the floor shifts the
+        centre of pressure by about F h / (M g), h the hand's height, where a vertical push
+        shifts it by F d / (M g), d the hand's horizontal distance)."""
         r = self.planning
         zero = np.zeros(r.nv)
         tau_g = pin.rnea(r.model, self._data, q_goal, zero, zero)[:6].copy()
         g = pin.XYZQUATToSE3(q_goal[:7]).act(pin.Force(tau_g)).vector
         p_hand = r.contact_pose(q_goal, side)[:3, 3]
-        f = self.o.target_force_n * r.bench.table.plane_in_world()[:3, 2]
+        f = self.o.target_force_n * r.bench.plane_in_world(plane)[:3, 2]
         m = self._cop_margin(pin.Force(g - np.r_[f, np.cross(p_hand, f)]), worst)
         if m < self.limits.cop_margin_m:
             return "motion_balance", (
                 f"centre of pressure {1e3 * m:.1f} mm inside the feet "
                 f"at the goal under {self.o.target_force_n:.0f} N"
+                + ("" if plane == TABLE_PLANE else f" on the {plane}")
             )
         return None
