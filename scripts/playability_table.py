@@ -36,8 +36,7 @@ def reports(folder: Path) -> list[dict]:
 def row(report: dict) -> dict:
     """One run's playability figures."""
     e, v = report["experiment"], report["validation"]
-    reasons = Counter(e.get("failures") or {})
-    reasons.update(e.get("played_failures") or {})
+    reasons = Counter(e.get("failures") or {})  # played_failures: the same, of the played ones
     return {
         "scenario": report["scenario"]["name"],
         "seed": report["seed"],
