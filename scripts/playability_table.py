@@ -25,7 +25,10 @@ HELD_BAR = 0.90
 
 def reports(folder: Path) -> list[dict]:
     """The report.json of a campaign folder, or of every run of a study folder."""
-    if (folder / "report.json").is_file() and not (folder / "runs").is_dir():
+    if (folder / "campaign.json").is_file() or (folder / "report.json").is_file():
+        if not (folder / "report.json").is_file():
+            print(f"{folder}: unfinished (no report.json), left out", file=sys.stderr)
+            return []
         return [json.loads((folder / "report.json").read_text())]
     found = sorted(folder.glob("runs/*/report.json"))
     if not found:
@@ -84,10 +87,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("folders", type=Path, nargs="+", help="campaign or study folders")
     args = ap.parse_args()
+    by_scenario: dict[str, list[dict]] = {}
     for folder in args.folders:
-        rows = [row(r) for r in reports(folder)]
-        seeds = ", ".join(str(r["seed"]) for r in rows)
-        print(f"## {folder} ({rows[0]['scenario']}, seeds {seeds})\n")
+        for r in reports(folder):
+            by_scenario.setdefault(r["scenario"]["name"], []).append(row(r))
+    for name, rows in by_scenario.items():
+        rows.sort(key=lambda r: r["seed"])
+        print(f"## {name}, seeds {', '.join(str(r['seed']) for r in rows)}\n")
         print(table(rows) + "\n")
     return 0
 
