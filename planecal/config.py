@@ -180,6 +180,16 @@ class ExperimentConfig:
     effort_scale: float = field(default=1.0, metadata=within(1.0, 10.0))
     """Factor on every joint's URDF effort limit, in the actuators and the controller's model
     (read by ``planecal replay``; the campaign's robot keeps the URDF's)."""
+    session_table_z_sigma_mm: float = field(default=0.0, metadata=within(0.0, 50.0))
+    """Height [mm] by which the table moves under the robot's soles between recording sessions
+    (one per logged file): each session but the first training file plays on a table offset by
+    a seeded N(0, sigma) draw (`planecal.replay.sessions`; read by ``planecal replay``)."""
+    session_table_tilt_sigma_deg: float = field(default=0.0, metadata=within(0.0, 5.0))
+    """The same for the table's tilt about each of its axes [deg]."""
+    encoder_cyclic_deg: float = field(default=0.0, metadata=within(0.0, 5.0))
+    """Amplitude [deg] of each joint encoder's once-per-revolution error: the reading is
+    ``angle + A sin(angle + phase)``, one phase per joint drawn from the truth
+    (`planecal.sim.EncoderConfig`); 0: none."""
     ankle_ft_force_sigma_n: float = field(default=1.0, metadata=within(0.0, 100.0))
     """Noise of each ankle F/T force component per sample [N] (averaged over a recording)."""
     ankle_ft_torque_sigma_nm: float = field(default=0.1, metadata=within(0.0, 10.0))

@@ -24,6 +24,8 @@ EFFECTS = {
     "torso": ("torso_compliance_nm_per_rad",),
     "arms": ("arm_compliance_nm_per_rad",),
     "contact_force": ("contact_force_n",),
+    "session_table": ("session_table_z_sigma_mm", "session_table_tilt_sigma_deg"),
+    "encoder_cyclic": ("encoder_cyclic_deg",),
 }
 VARIANTS = {
     "rigid": (),

@@ -63,15 +63,29 @@ class EncoderConfig:
         sigma_rad: standard deviation of white noise on each sample [rad].
         resolution_rad: quantisation step [rad] (0: none).
         seed: seed of the noise stream.
+        cyclic_amplitude_rad: amplitude A [rad] of a once-per-revolution error of every
+            encoder, the same at every sample (an eccentric code disc or gear): the reading
+            of a joint at angle q is ``q + A sin(q + phase)`` (0: none).
+        cyclic_phase_rad: the 32 joints' phases [rad] in scene order (needed when A > 0).
     """
 
     sigma_rad: float = 0.0
     resolution_rad: float = 0.0
     seed: int = 0
+    cyclic_amplitude_rad: float = 0.0
+    cyclic_phase_rad: tuple[float, ...] = ()
 
     def __post_init__(self):
         if self.sigma_rad < 0 or self.resolution_rad < 0:
             raise PlanecalError(f"encoder sigma_rad and resolution_rad must be >= 0; got {self}")
+        if self.cyclic_amplitude_rad < 0 or (
+            self.cyclic_amplitude_rad > 0 and not self.cyclic_phase_rad
+        ):
+            raise PlanecalError(
+                "encoder cyclic_amplitude_rad must be >= 0, and > 0 needs one phase per joint "
+                f"(cyclic_phase_rad); got {self.cyclic_amplitude_rad}, "
+                f"{len(self.cyclic_phase_rad)} phases"
+            )
 
 
 @dataclass(frozen=True)

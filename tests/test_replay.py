@@ -233,6 +233,8 @@ def test_a_campaign_refuses_the_replay_only_keys_and_creates_nothing(tmp_path):
     from planecal.core.errors import ScenarioError
     from planecal.scenario import load_scenario
 
-    with pytest.raises(ScenarioError, match="effort_scale and contact_force_n are read by"):
+    with pytest.raises(
+        ScenarioError, match=r"effort_scale, contact_force_n and session_table_\* are read by"
+    ):
         Campaign(load_scenario(ROOT / "scenarios" / "talos_lab.toml"), tmp_path / "c")
     assert not (tmp_path / "c").exists()

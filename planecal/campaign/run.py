@@ -65,11 +65,18 @@ class Campaign:
         note: Callable[[str], None] | None = None,
     ):
         e = scenario.experiment
-        if e.effort_scale != 1.0 or e.contact_force_n > 0:
+        if (
+            e.effort_scale != 1.0
+            or e.contact_force_n > 0
+            or e.session_table_z_sigma_mm > 0
+            or e.session_table_tilt_sigma_deg > 0
+        ):
             raise ScenarioError(
-                f"{scenario.path}: [experiment] effort_scale and contact_force_n are read by "
-                "`planecal replay` only (a campaign plays the URDF's effort limits and the "
-                "controller's own force); set effort_scale = 1 and contact_force_n = 0"
+                f"{scenario.path}: [experiment] effort_scale, contact_force_n and "
+                "session_table_* are read by `planecal replay` only (a campaign plays the "
+                "URDF's effort limits, the controller's own force and one session); set "
+                "effort_scale = 1, contact_force_n = 0 and session_table_z_sigma_mm = "
+                "session_table_tilt_sigma_deg = 0"
             )
         seed = scenario.seed if seed is None else int(seed)
         workers = check_workers(workers)

@@ -16,6 +16,7 @@ records and time-series arrays.
 
 from __future__ import annotations
 
+import hashlib
 import os
 import time
 from collections.abc import Iterable, Iterator
@@ -51,6 +52,15 @@ def check_workers(workers: int | None) -> int:
     return int(workers)
 
 
+def encoder_cyclic_phases(truth: GeometricErrors, n: int = 32) -> tuple[float, ...]:
+    """The ``n`` encoders' cyclic-error phases [rad], uniform in [0, 2 pi), drawn from a
+    stream seeded by the truth's values: one draw per truth (so per seed), the same in every
+    process that builds that robot."""
+    digest = hashlib.sha256(repr(sorted(truth.values.items())).encode()).digest()
+    rng = np.random.default_rng(np.random.SeedSequence(int.from_bytes(digest[:16], "little")))
+    return tuple(float(v) for v in rng.uniform(0.0, 2 * np.pi, n))
+
+
 def build_robot(experiment: ExperimentConfig, bench: Bench, truth: GeometricErrors):
     """The controller on the true scene: the error-injected robot with the scenario's encoders,
     ankle F/T sensors, hip-flex compliance and series-elastic joints (each only when > 0, so
@@ -61,6 +71,8 @@ def build_robot(experiment: ExperimentConfig, bench: Bench, truth: GeometricErro
     enc = sim.EncoderConfig(
         sigma_rad=float(np.deg2rad(e.encoder_sigma_deg)),
         resolution_rad=float(np.deg2rad(e.encoder_resolution_deg)),
+        cyclic_amplitude_rad=float(np.deg2rad(e.encoder_cyclic_deg)),
+        cyclic_phase_rad=encoder_cyclic_phases(truth) if e.encoder_cyclic_deg > 0 else (),
     )
     extra: dict[str, Any] = {
         k: getattr(e, k)

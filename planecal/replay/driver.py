@@ -24,6 +24,7 @@ import numpy as np
 
 from planecal.calib.design.pool import Pool
 from planecal.models import Bench, get_chain
+from planecal.models.geometric_errors import GeometricErrors
 from planecal.replay.logs import (
     REAL_JOINT_ORDER,
     LoggedPosture,
@@ -31,6 +32,7 @@ from planecal.replay.logs import (
     output_name,
     write_csv,
 )
+from planecal.replay.sessions import replay_sessions, session_truth
 from planecal.replay.table import logged_bench
 
 IDLE_MARGIN_RAD = 0.03
@@ -258,35 +260,49 @@ def replay_seed(
     pool = replay_pool(postures, side, bench)
     options = replay_contact_options(scenario)
     limits = replay_limits(scenario)
-    key = input_hash(
-        "replay",
-        dict(truth.values),
-        bench,
-        scenario.experiment,
-        options,
-        limits,
-        pool.q,
-        pool.base_pose,
-        seed,
-        effort_scale,
-    )
-    spec = ReplaySpec(
-        dict(truth.values), bench, scenario.experiment, pool, options, limits, float(effort_scale)
-    )
-    rows = list(range(len(postures)))
-    with ReplayPlayers(spec, workers) as players:
-        records = play_planned(
-            players,
-            {side: rows},
-            {side: len(rows)},
-            {side: lambda succeeded, tried: None},
-            work,
+    sessions = replay_sessions(postures, scenario.experiment, seed)
+    # one scene for every posture when no session moves the table (the replay of before);
+    # else one per session, its table moved by the session's offset
+    plays: list[tuple[dict, list[int], tuple | None]] = [
+        (dict(truth.values), list(range(len(postures))), None)
+    ]
+    if any(any(s.table_offset) for s in sessions):
+        plays = [
+            (session_truth(truth.values, s.table_offset), list(s.rows), s.table_offset)
+            for s in sessions
+        ]
+    records = []
+    for values, rows, offset in plays:
+        key = input_hash(
+            "replay",
+            values,
+            bench,
+            scenario.experiment,
+            options,
+            limits,
+            pool.q,
+            pool.base_pose,
             seed,
-            key,
-            max_attempts_factor=1.0,
-            progress=progress,
+            effort_scale,
+            *(() if offset is None else (offset,)),
         )
+        spec = ReplaySpec(
+            values, bench, scenario.experiment, pool, options, limits, float(effort_scale)
+        )
+        with ReplayPlayers(spec, workers) as players:
+            records += play_planned(
+                players,
+                {side: rows},
+                {side: len(rows)},
+                {side: lambda succeeded, tried: None},
+                work,
+                seed,
+                key,
+                max_attempts_factor=1.0,
+                progress=progress,
+            )
     by_row = {r.row: r for r in records}
+    session_of = {row: k for k, s in enumerate(sessions) for row in s.rows}
     folder = CampaignFolder(work.root)
     contacts, recorded = [], {}
     for row, p in enumerate(postures):
@@ -295,6 +311,7 @@ def replay_seed(
         contacts.append(
             {
                 "role": p.role,
+                "session": session_of[row],
                 "file": str(p.file),
                 "file_row": p.row,
                 "label": p.label,
@@ -339,6 +356,15 @@ def replay_seed(
             "truth": dict(truth.values),
             "table_plane_in_world": bench.table.plane_in_world(),
             "true_table_plane_in_world": _true_plane(bench, truth),
+            "sessions": [
+                {
+                    **s.to_json_dict(),
+                    "true_table_plane_in_world": _true_plane(
+                        bench, GeometricErrors(session_truth(truth.values, s.table_offset))
+                    ),
+                }
+                for s in sessions
+            ],
             "wall_s": wall,
             "contacts": contacts,
         },

@@ -119,10 +119,13 @@ class SimRobot:
         return best
 
     def encoders(self) -> np.ndarray:
-        """One sample of the 32 joint encoders [rad] (scene order): noise, then quantisation."""
+        """One sample of the 32 joint encoders [rad] (scene order): the cyclic error, noise,
+        then quantisation."""
         sc = self.scene
         q = sc.data.sensordata[sc.enc_adr].copy()
         o = sc.options.encoders
+        if o.cyclic_amplitude_rad > 0:
+            q += o.cyclic_amplitude_rad * np.sin(q + np.asarray(o.cyclic_phase_rad))
         if o.sigma_rad > 0:
             q += sc.rng.normal(0.0, o.sigma_rad, size=q.shape)
         if o.resolution_rad > 0:
