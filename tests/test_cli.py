@@ -105,3 +105,52 @@ def test_os_errors_at_the_output_path_exit_2_naming_the_path(tmp_path, out, fail
     assert "\n" not in line and "Traceback" not in line
     assert line.startswith("planecal campaign: error: ") and failure in line
     assert str(Path(out).parent) in line or out in line
+
+
+HEAVY = ("numpy", "scipy", "pinocchio", "mujoco", "casadi", "ray", "rerun", "pyarrow", "tqdm")
+"""Packages a subcommand imports when it runs, never while the parser is built (scipy.stats
+through `planecal.calib` cost every ``planecal`` command 1.5 CPU s before it parsed a word)."""
+
+_LOADED = """\
+import sys
+from planecal.cli import main
+for argv in {argvs!r}:
+    try:
+        main(argv)
+    except SystemExit:
+        pass
+print(" ".join(sorted(sys.modules)))
+"""
+
+
+def test_help_and_usage_errors_import_nothing_heavy():
+    """``planecal --help``, a subcommand's help and usage errors (each subcommand's parser built)
+    load the CLI, its commands and `planecal.core.errors` only: no calibration, models or sim,
+    none of HEAVY. A top-level import of any of them in a command module fails here."""
+    argvs = [
+        ["--help"],
+        ["campaign", "--help"],
+        ["identify", "--noise", "bogus"],
+        ["select", "--bogus"],
+        ["roundtrip", "--train", "0"],
+    ]
+    p = subprocess.run(
+        [sys.executable, "-c", _LOADED.format(argvs=argvs)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert "usage: planecal" in p.stdout and "expected a positive integer, got 0" in p.stderr
+    loaded = p.stdout.splitlines()[-1].split()
+    heavy = sorted(m for m in loaded if m.split(".")[0] in HEAVY)
+    assert heavy == [], f"building the CLI imported {heavy[:10]}"
+    ours = {m for m in loaded if m.split(".")[0] == "planecal"}
+    allowed = {"planecal", "planecal.cli", "planecal.commands", "planecal.core"}
+    extra = sorted(
+        m
+        for m in ours - allowed
+        if not m.startswith("planecal.commands.") and m != "planecal.core.errors"
+    )
+    assert extra == [], f"building the CLI imported {extra}"
+    assert {f"planecal.commands.{c}" for c in ("campaign", "identify", "study")} <= ours

@@ -144,7 +144,11 @@ def _run(argv: list[str], cwd: Path, env_extra: dict | None = None, code: str | 
 _FORK_SERVER = textwrap.dedent("""
     import json, os, signal, sys, traceback
     from planecal.cli import build_parser, main
-    build_parser()  # every subcommand's imports, once, before the forks
+    build_parser()
+    # what the subcommands import when they run (the parser imports none of it), once, before
+    # the forks: the scenario, the campaign and the study (calib, models, sim), replay, the logs
+    import planecal.calib.logs.identify_logs, planecal.campaign, planecal.replay.run
+    import planecal.study, planecal.sim.candidates, planecal.calib.design.selection
     for line in sys.stdin:
         req = json.loads(line)
         pid = os.fork()

@@ -2,23 +2,22 @@
 paths, and the options every subcommand has (``--quiet``).
 
 Every argument is checked where argparse parses it, so that bad usage exits 2 before anything is
-computed or created on disk.
+computed or created on disk. Building the parser imports nothing heavy (no numpy, no
+`planecal.models` or `planecal.calib`): ``planecal --help`` and a usage error cost well under a
+CPU second (tests/test_cli.py checks the modules it loads).
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import os
 import sys
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-import numpy as np
-
-from planecal.core import jsonio
 from planecal.core.errors import PlanecalError
-from planecal.models import CHAIN_NAMES
 
 REAL_LOGS_ENV = "PLANECAL_REAL_LOGS"
 """Environment variable that overrides where the real TALOS logs are."""
@@ -41,6 +40,8 @@ def reference_logs_dir(must_exist: bool = True) -> Path:
 
 def chains_arg(text: str) -> tuple[str, ...]:
     """``left``, ``right``, ``both`` or a comma list -> chain sides."""
+    from planecal.models import CHAIN_NAMES  # here: the parser is built without the models
+
     if text == "both":
         return CHAIN_NAMES
     sides = tuple(s.strip() for s in text.split(",") if s.strip())
@@ -68,11 +69,11 @@ def positive_int(text: str) -> int:
 
 
 def nonneg_float(text: str) -> float:
-    return _number(text, float, lambda v: np.isfinite(v) and v >= 0, "a finite number >= 0")
+    return _number(text, float, lambda v: math.isfinite(v) and v >= 0, "a finite number >= 0")
 
 
 def finite_float(text: str) -> float:
-    return _number(text, float, np.isfinite, "a finite number")
+    return _number(text, float, math.isfinite, "a finite number")
 
 
 SEED_LIMIT = 2**32
@@ -103,7 +104,7 @@ def float_within(low: float, high: float, unit: str = ""):
         return _number(
             text,
             float,
-            lambda v: np.isfinite(v) and low <= v <= high,
+            lambda v: math.isfinite(v) and low <= v <= high,
             f"a number in [{low:g}, {high:g}]{' ' + unit if unit else ''}",
         )
 
@@ -213,6 +214,8 @@ def add_scenario_arguments(
 
 def dumps(obj) -> str:
     """The JSON text a subcommand prints (`planecal.core.jsonio.to_jsonable`, indent 2)."""
+    from planecal.core import jsonio  # here: it imports numpy
+
     return jsonio.dumps(obj, indent=2)
 
 

@@ -16,7 +16,6 @@ from planecal.commands._common import (
     progress_disabled,
     seed_arg,
 )
-from planecal.core.atomic import atomic_savez
 
 
 def add_parser(sub) -> None:
@@ -75,6 +74,7 @@ def run(args) -> int:
 
     from planecal import sim
     from planecal.calib import GeometricErrors
+    from planecal.core.atomic import atomic_savez
     from planecal.models.urdf import atomic_write_text
 
     t0 = time.perf_counter()

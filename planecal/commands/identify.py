@@ -3,10 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import math
 
-import numpy as np
-
-from planecal.calib.estimation.plane_error import PlaneError
 from planecal.commands._common import (
     add_chains_argument,
     add_quiet_argument,
@@ -18,20 +16,18 @@ from planecal.commands._common import (
 )
 from planecal.core.errors import PlanecalError
 
-_COMPONENTS = PlaneError.KEYS
-
 
 def noise_arg(text: str) -> tuple[str, float | None]:
     """``cv``, ``contact:MM`` or ``encoder:DEG`` -> (kind, sigma [m and rad | rad] or None)."""
     if text == "cv":
         return "cv", None
     kind, _, value = text.partition(":")
-    scale = {"contact": 1e-3, "encoder": float(np.deg2rad(1.0))}.get(kind)
+    scale = {"contact": 1e-3, "encoder": math.radians(1.0)}.get(kind)
     try:
         v = float(value)
     except ValueError:
         v = float("nan")
-    if scale is None or not np.isfinite(v) or v <= 0:
+    if scale is None or not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(
             f"invalid noise {text!r}; valid: cv, contact:MM (e.g. contact:2), encoder:DEG "
             "(e.g. encoder:0.1)"
@@ -176,6 +172,8 @@ def run(args) -> int:
 
 
 def _print_text(r: dict) -> None:
+    from planecal.calib.estimation.plane_error import PlaneError
+
     ident = r["identification"]
     sel = r["method_selection"]
     how = (
@@ -214,7 +212,8 @@ def _print_text(r: dict) -> None:
             if d is None:
                 continue
             cells = [
-                f"{d['before']['rms'][k]:8.3f} -> {d['after']['rms'][k]:7.3f}" for k in _COMPONENTS
+                f"{d['before']['rms'][k]:8.3f} -> {d['after']['rms'][k]:7.3f}"
+                for k in PlaneError.KEYS
             ]
             print(f"    {label:<26}" + "".join(f"{x:>20}" for x in cells))
     if r.get("model") == "loaded":

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
-
-import numpy as np
 
 from planecal.commands._common import (
     add_chains_argument,
@@ -85,7 +84,7 @@ def run(args) -> int:
         seed=args.seed,
         n_train=args.train,
         n_validation=args.validation,
-        noise=NoiseModel(encoder_sigma_rad=float(np.deg2rad(args.noise_deg))),
+        noise=NoiseModel(encoder_sigma_rad=math.radians(args.noise_deg)),
         chains=args.chains,
         weighting=args.weighting,
     )
@@ -118,7 +117,7 @@ def run(args) -> int:
     rec = d["recovery"]
     print(
         f"  recovery: NEES {rec['nees']:.1f} for {rec['dof']} degrees of freedom "
-        f"(expected {rec['dof']} +- {np.sqrt(2 * rec['dof']):.0f})"
+        f"(expected {rec['dof']} +- {math.sqrt(2 * rec['dof']):.0f})"
     )
     return 0
 
