@@ -225,9 +225,10 @@ def quick_campaign(tmp_path_factory):
         out = tmp_path_factory.mktemp("quick_campaign")
         run_campaign(load_scenario(QUICK_SCENARIO), out, workers=2)
         return out
-    # Under xdist the quick unit (SHARED_SCOPES) builds it, and a module outside that unit
-    # (tests/test_faults.py's folder cases) waits for that one build instead of a second one:
-    # the folder lives in the run's base temp, shared by its workers; tests only read it.
+    # Under xdist one build serves the run's workers: the quick unit (SHARED_SCOPES) or a module
+    # outside it (tests/test_study_ray.py's campaign study, tests/test_faults.py's folder cases),
+    # whichever asks first; the others wait for it instead of a second build. The folder lives in
+    # the run's base temp, shared by its workers; tests only read it.
     root = tmp_path_factory.getbasetemp().parent
     out, done = root / "quick_campaign", root / "quick_campaign.done"
     with exclusive_lock(root / "quick_campaign.lock"):

@@ -222,22 +222,49 @@ def _loaded_logs(tmp_path, side, theta, groups, n, seed):
     return Q, np.abs(truth.measure(loads(Q), theta)).max()
 
 
-def test_identify_loaded_recovers_an_injected_torso_compliance_from_synthetic_logs(tmp_path):
+FULL_GRID_CHOICES = [
+    ((), "map (encoder noise 0.05 deg)"),
+    (("legs",), "map (encoder noise 0.05 deg)"),
+    (("torso",), "map (contact noise 1 mm)"),
+    (("arm",), "map (encoder noise 0.05 deg)"),
+    (("legs", "torso"), "map (contact noise 1 mm)"),
+    (("legs", "torso", "arm"), "map (encoder noise 0.05 deg)"),
+    (("joints",), "map (encoder noise 0.05 deg, compliance prior 0.000333 rad/(N m))"),
+    (("joints",), "map (contact noise 1 mm, compliance prior 0.0001 rad/(N m))"),
+    (("joints",), "map (contact noise 1 mm, compliance prior 3.33e-05 rad/(N m))"),
+]
+"""The noise each `LOADED_FAMILY` member's cross-validation chose in the test below over the
+whole `NOISE_GRID` (measured at 9546f60; CV scores: the torso 0.109, legs + torso 0.124, the
+others 0.171-0.223). Every choice is contact 1 mm or encoder 0.05 deg: the test's grid of those
+two gives each member the same choice and score, so the same selection, in 54 fits, not 180."""
+
+
+def test_identify_loaded_recovers_an_injected_torso_compliance_from_synthetic_logs(
+    tmp_path, monkeypatch
+):
     """``planecal identify --model loaded`` on exact contacts of a truth with geometric errors,
-    hips 3000 / 9000 N m/rad and a torso of 5000 N m/rad: the cross-validation keeps the torso
-    among its groups (measured: the torso alone, CV score 0.11 against 0.12-0.22), the torso's
-    stiffness is recovered within 5 % and 2 std (measured 5171 +- 403), the hip pitch's within
-    2 %, every other group's
-    compliance is near zero (stiffer than 1e6 N m/rad or negative by as little); the held-out
-    z RMS is under 1 mm and a fifth of the nominal's (measured 0.41 mm: MAP's prior at the
-    smallest noise of the grid). The truth measures its logs to 0.1 mm (their torques are its)."""
+    hips 3000 / 9000 N m/rad and a torso of 5000 N m/rad: the cross-validation over every joint
+    group family keeps the torso (its CV score the least), the torso's stiffness is recovered
+    within 5 % and 2 std (measured 5171 +- 403), the hip pitch's within 2 %, every other
+    group's compliance is near zero (stiffer than 1e6 N m/rad or negative by as little); the
+    held-out z RMS is under 1 mm and a fifth of the nominal's (measured 0.41 mm: MAP's prior at
+    1 mm of contact noise). The truth measures its logs to 0.1 mm (their torques are its). The
+    noise grid is the two noises the full grid's CV chose (`FULL_GRID_CHOICES`), which the
+    selection report must show again."""
     import json
 
     from conftest import write_talos_log
 
     from planecal.calib import ErrorSigmas, GeometricErrors
+    from planecal.calib.logs import crossval, loaded_logs
     from planecal.cli import main
 
+    grid = (crossval.NOISE_GRID[0], crossval.NOISE_GRID[4])
+    assert [crossval.noise_candidates(grid)[i].label for i in (0, 1)] == [
+        "map (contact noise 1 mm)",
+        "map (encoder noise 0.05 deg)",
+    ]
+    monkeypatch.setattr(loaded_logs, "NOISE_GRID", grid)
     side = "left"
     geo = GeometricErrors.sample(4, ErrorSigmas(), (side,)).chain_theta(side)
     theta = np.r_[geo, 1 / 3000, 1 / 9000, 1 / 5000]
@@ -253,7 +280,10 @@ def test_identify_loaded_recovers_an_injected_torso_compliance_from_synthetic_lo
     with contextlib.redirect_stdout(buf):
         assert main([str(a) for a in args]) == 0
     r = json.loads(buf.getvalue())
-    assert "torso" in r["joint_groups"]
+    assert r["joint_groups"] == ["torso"]
+    sel = r["method_selection"]["candidates"]
+    assert [(tuple(c["groups"]), c["method"]) for c in sel] == FULL_GRID_CHOICES
+    assert min(sel, key=lambda c: c["score"])["groups"] == ["torso"]
     comp = {a["name"]: a for a in r["compliance"].values()}
     torso = comp["torso"]
     assert torso["estimate_nm_per_rad"] == pytest.approx(5000, rel=0.05)

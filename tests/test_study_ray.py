@@ -1,14 +1,15 @@
 """Studies on real Ray: a fresh local instance, and a head this module starts on 127.0.0.1 with
 token authentication on (Ray 2.61's default), ended by its process group's pid.
 
-The campaign test (the MuJoCo campaign itself through Ray, against a standalone campaign) uses a
-scenario shrunk to the least that still identifies both chains (60 candidates, k at its floor,
-one validation posture per chain, no recording): about 3 minutes of one core per campaign on a
-quiet machine, so it runs one seed (1, not the default: the seed must reach the campaign),
-with the standalone campaign (on two workers, the study's task on one) beside the study. Engine
-tests (cluster with token auth, several runs and seeds at once, error rows, resume, a node lost
-mid-study on a three-node `ray.cluster_utils.Cluster`) use the
-synthetic round trip kind, a few seconds a run.
+The campaign test (the MuJoCo campaign itself through Ray) runs a one-campaign study of
+scenarios/quick.toml at the seed of the session's `quick` campaign (`quick_campaign`, built once
+for the run's workers) and compares its row with that campaign's report: no standalone campaign
+of its own. The study's copy of the scenario has another default seed and encoder noise, which
+the study's seed and grid override back, so that both must reach the campaign; its recording is
+off (the recording is written from the finished folder and changes no number). Engine tests
+(cluster with token auth, several runs and seeds at once, error rows, resume, a node lost
+mid-study on a three-node `ray.cluster_utils.Cluster`) use the synthetic round trip kind, a few
+seconds a run.
 """
 
 from __future__ import annotations
@@ -32,30 +33,34 @@ from planecal.study import row_from_report
 
 pytest.importorskip("ray", reason="the 'cluster' extra (Ray) is part of 'dev'")
 
-TINY = """\
-# the least campaign that identifies both chains (the test's, not a shipped scenario)
-name = "tiny"
-[candidates]
-per_chain = 60
-target_grid = [2, 3]
-seed = 0
-[selection]
-max_per_chain = 20
-detmax_restarts = 0
-[validation]
-postures_per_chain = 1
-pose6d_postures = 10
-[recording]
-enabled = false
-"""
-SIGMA = 0.02
+QUICK = Path(__file__).parents[1] / "scenarios" / "quick.toml"
+QUICK_SEED = 0
+"""The seed of the session's `quick` campaign (the scenario's own)."""
+SIGMA = 0.01
+"""The scenario's encoder noise (the default): the study's grid sets it back to this."""
 STUDY = f"""\
-name = "two"
-scenario = "tiny.toml"
-seeds = [1]
+name = "quick_ray"
+scenario = "quick_copy.toml"
+seeds = [{QUICK_SEED}]
 [grid]
 "experiment.encoder_sigma_deg" = [{SIGMA}]
 """
+
+
+def _quick_copy() -> str:
+    """scenarios/quick.toml with another default seed (5) and encoder noise (0.05 deg), which
+    the study overrides back, and no recording."""
+    text = QUICK.read_text()
+    for old, new in (
+        (f"\nseed = {QUICK_SEED}\n\n[candidates]", "\nseed = 5\n\n[candidates]"),
+        ("\n[recording]\n", "\n[recording]\nenabled = false\n"),
+    ):
+        assert text.count(old) == 1, f"scenarios/quick.toml changed: no {old!r}"
+        text = text.replace(old, new)
+    assert "[experiment]" not in text
+    return text + "\n[experiment]\nencoder_sigma_deg = 0.05\n"
+
+
 TIMING = ("total_s",)
 """Row columns that are wall-clock times: equal runs differ there and only there."""
 
@@ -105,79 +110,58 @@ def ray_tmp():
 
 
 @pytest.fixture(scope="module")
-def campaign_study(tmp_path_factory) -> Path:
+def local_study(tmp_path_factory, ray_tmp, request) -> tuple[Path, Path]:
+    """The one-campaign study of `_quick_copy` on a fresh local Ray instance (2 CPUs), files
+    collected, started before the session's `quick` campaign is asked for, so that the two run
+    at the same time (one pool: the second waits for the cache entry): (study folder, the
+    `quick` campaign's folder)."""
     d = tmp_path_factory.mktemp("campaign_study")
-    (d / "tiny.toml").write_text(TINY)
+    (d / "quick_copy.toml").write_text(_quick_copy())
     (d / "study.toml").write_text(STUDY)
-    return d / "study.toml"
-
-
-SEED = 1
-"""The study's one seed and the standalone campaign's (not the scenario's default, 0)."""
-
-
-@pytest.fixture(scope="module")
-def local_study(campaign_study, ray_tmp) -> tuple[Path, Path]:
-    """The one-campaign study on a fresh local Ray instance (2 CPUs), files collected, and the
-    same campaign run alone by `planecal campaign` on two workers at the same time (the pool is
-    built once, the second waits for the cache entry): (study folder, campaign folder)."""
-    d = campaign_study.parent
-    scenario = d / "standalone.toml"
-    scenario.write_text(TINY + f"[experiment]\nencoder_sigma_deg = {SIGMA}\n")
-    alone = d / f"alone{SEED}"
-    proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "planecal.cli",
-            "campaign",
-            str(scenario),
-            "--seed",
-            str(SEED),
-            "--out",
-            str(alone),
-            "--workers",
-            "2",
-            "--quiet",
-        ],
+    out, err = d / "local", (d / "stderr").open("w")
+    study = subprocess.Popen(
+        [sys.executable, "-m", "planecal.cli", "study", str(d / "study.toml")]
+        + ["--out", str(out), "--collect"],
         env=_env(ray_tmp),
         stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
+        stderr=err,
     )
     try:
-        out = d / "local"
-        p = _planecal("study", campaign_study, "--out", out, "--collect", env=_env(ray_tmp))
-        assert p.returncode == 0, p.stderr[-3000:]
-        assert proc.wait(timeout=1800) == 0, proc.stderr.read()[-3000:]
+        quick = request.getfixturevalue("quick_campaign")
+        assert study.wait(timeout=1800) == 0, (d / "stderr").read_text()[-3000:]
     finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    return out, alone
+        if study.poll() is None:
+            study.kill()
+            study.wait()
+        err.close()
+    return out, quick
 
 
-def test_local_study_rows_equal_standalone_campaigns(local_study):
-    """Campaign test: the study's row (its task played the contacts on one process) is what
-    `planecal campaign` gives alone on two for that seed and that override; the run's files
-    are collected and the study's report counts it."""
-    out, alone = local_study
+def test_local_study_row_equals_the_quick_campaign(local_study):
+    """Campaign test: the study's row (its task played the contacts on one process, the seed
+    and the encoder noise from the study, not from its scenario) is the row of the session's
+    `quick` campaign, played on two; the run's files are collected and the study's report
+    counts it."""
+    out, quick = local_study
     rows = _rows(out)
-    run_id = f"encoder_sigma_deg={SIGMA}__seed={SEED}"
+    run_id = f"encoder_sigma_deg={SIGMA}__seed={QUICK_SEED}"
     assert list(rows) == [run_id]
-    rep = json.loads((alone / "report.json").read_text())
-    assert rep["seed"] == SEED and rep["run"]["workers"] == 2
+    rep = json.loads((quick / "report.json").read_text())
+    assert rep["seed"] == QUICK_SEED and rep["run"]["workers"] == 2
     assert _untimed(rows) == _untimed(
         {run_id: row_from_report(run_id, rep, ["experiment.encoder_sigma_deg"])}
     )
     r = rows[run_id]
-    assert r["status"] == "ok" and r["seed"] == SEED and r["experiment.encoder_sigma_deg"] == SIGMA
+    assert r["status"] == "ok" and r["seed"] == QUICK_SEED
+    assert r["experiment.encoder_sigma_deg"] == SIGMA
     # a campaign may fall short of k per chain (its attempts are capped): not the engine's
     assert 0 < r["contacts_succeeded"] <= r["contacts_attempted"] and r["dof"] == 114
     assert isinstance(r["covariance_consistent"], bool)  # the campaign's bootstrap ran
     run = out / "runs" / run_id
     assert (run / "report.md").is_file() and (run / "calibrated.urdf").is_file()  # collected
-    assert json.loads((run / "report.json").read_text())["run"]["workers"] == 1
+    ran = json.loads((run / "report.json").read_text())
+    assert ran["run"]["workers"] == 1 and ran["seed"] == QUICK_SEED
+    assert not (run / "recording.rrd").exists()  # the copy's recording is off
     md = (out / "report.md").read_text()
     assert "runs: 1; finished 1, raised 0, lost 0" in md
 
@@ -246,13 +230,12 @@ def ray_head(ray_tmp):
                 time.sleep(0.5)
         yield f"127.0.0.1:{port}", env, node_cache
     finally:
-        with contextlib.suppress(ProcessLookupError):  # the head's own group: gcs, raylet,
-            os.killpg(head.pid, signal.SIGTERM)  # workers
-        try:
-            head.wait(timeout=45)
-        except subprocess.TimeoutExpired:
+        # the head's own group (gcs, raylet, workers), killed: after a study, SIGTERM's graceful
+        # stop took 34 s of the suite (measured; 0.2 s killed, nothing of it left), and this
+        # throwaway head's temp dir goes with it
+        with contextlib.suppress(ProcessLookupError):
             os.killpg(head.pid, signal.SIGKILL)
-            head.wait()
+        head.wait()
         log.close()
         shutil.rmtree(tmp, ignore_errors=True)
 
