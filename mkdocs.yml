@@ -75,6 +75,7 @@ nav:
       - Real TALOS logs: results/real-logs.md
       - Real logs, what else they identify: results/real-logs-loads.md
       - Seeds study: results/seeds.md
+      - Playability on unseen seeds: results/playability.md
       - Noise study: results/noise.md
       - Timings and benchmarks: results/timings.md
       - Speed (issue 27): results/speed.md
