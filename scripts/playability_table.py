@@ -12,10 +12,11 @@ issue 26's bars (95 % of contacts truly 3-point, 90 % of validation postures hel
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections import Counter
 from pathlib import Path
+
+from planecal.campaign.folder import CampaignFolder
 
 CONTACT_BAR = 0.95
 """Issue 26: at least 95 % of a run's attempted contacts truly 3-point."""
@@ -24,16 +25,19 @@ HELD_BAR = 0.90
 
 
 def reports(folder: Path) -> list[dict]:
-    """The report.json of a campaign folder, or of every run of a study folder."""
-    if (folder / "campaign.json").is_file() or (folder / "report.json").is_file():
-        if not (folder / "report.json").is_file():
-            print(f"{folder}: unfinished (no report.json), left out", file=sys.stderr)
-            return []
-        return [json.loads((folder / "report.json").read_text())]
-    found = sorted(folder.glob("runs/*/report.json"))
+    """The report of a campaign folder, or of every run of a study folder (its ``runs/*``),
+    read through `CampaignFolder` (which checks each record's seal)."""
+    runs = [folder] if not (folder / "runs").is_dir() else sorted((folder / "runs").iterdir())
+    found = []
+    for run in runs:
+        report = CampaignFolder(run).report()
+        if report is None:
+            print(f"{run}: no finished campaign (no report), left out", file=sys.stderr)
+        else:
+            found.append(report)
     if not found:
-        raise SystemExit(f"{folder}: no report.json (a campaign folder or a study folder)")
-    return sorted((json.loads(p.read_text()) for p in found), key=lambda r: r["seed"])
+        raise SystemExit(f"{folder}: no finished campaign (a campaign folder or a study folder)")
+    return sorted(found, key=lambda r: r["seed"])
 
 
 def row(report: dict) -> dict:
