@@ -62,14 +62,20 @@ def calibrate_one(
     except Exception as e:  # a data set the method cannot calibrate: kept as a missing value
         return {"error": f"{type(e).__name__}: {e}"}
     atomic_write_text(out / "identify.json", dumps(r) + "\n")  # identify_from_logs's report
-    c = r[side]
+    return kept_figures(r, side)
+
+
+def kept_figures(report: dict, side: str) -> dict:
+    """What a fidelity row keeps of ``side`` in an `identify_from_logs` report (identify.json):
+    the RMS after calibration, training and held out, the method's label, the postures."""
+    c = report[side]
     val = (c["validation"] or {}).get("after", {}).get("rms", {})
     return {
         "train_z_mm": c["train"]["after"]["rms"]["z_mm"],
         "validation_z_mm": val.get("z_mm"),
         "validation_roll_deg": val.get("roll_deg"),
         "validation_pitch_deg": val.get("pitch_deg"),
-        "label": r["method"]["label"],
+        "label": report["method"]["label"],
         "n_postures": c["n_postures"],
     }
 

@@ -11,31 +11,26 @@ percentiles). ``OUT/fidelity.json`` is what `scripts/fidelity_table.py` reads.
 
 from __future__ import annotations
 
+import argparse
 import json
-import sys
 from pathlib import Path
 
-from planecal.replay.fidelity import METHODS, fidelity_document, write_json
+from planecal.replay.fidelity import METHODS, fidelity_document, kept_figures, write_json
 
 
 def kept(report: Path, side: str) -> dict:
     """What `planecal.replay.fidelity.calibrate_one` keeps of one identify.json."""
     if not report.exists():
         return {"error": "no calibration"}
-    r = json.loads(report.read_text())
-    c = r[side]
-    val = (c["validation"] or {}).get("after", {}).get("rms", {})
-    return {
-        "train_z_mm": c["train"]["after"]["rms"]["z_mm"],
-        "validation_z_mm": val.get("z_mm"),
-        "validation_roll_deg": val.get("roll_deg"),
-        "validation_pitch_deg": val.get("pitch_deg"),
-        "label": r["method"]["label"],
-        "n_postures": c["n_postures"],
-    }
+    return kept_figures(json.loads(report.read_text()), side)
 
 
 def main(out: str, folders: list[str]) -> None:
+    missing = [f for f in folders if not (Path(f) / "fidelity.json").is_file()]
+    if missing:
+        raise SystemExit(
+            f"merge_replays: no fidelity.json in {', '.join(missing)} (a replay's --out)"
+        )
     docs = [json.loads((Path(f) / "fidelity.json").read_text()) for f in folders]
     side = docs[0]["chain"]
     if any(d["chain"] != side for d in docs):
@@ -60,4 +55,8 @@ def main(out: str, folders: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2:])
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("out", help="folder for the merged fidelity.json")
+    ap.add_argument("runs", nargs="+", help="planecal replay --out folders, disjoint seeds")
+    args = ap.parse_args()
+    main(args.out, args.runs)
