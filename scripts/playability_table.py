@@ -35,8 +35,8 @@ def reports(folder: Path) -> list[dict]:
             print(f"{run}: no finished campaign (no report), left out", file=sys.stderr)
         else:
             found.append(report)
-    if not found:
-        raise SystemExit(f"{folder}: no finished campaign (a campaign folder or a study folder)")
+    if not found and (folder / "runs").is_dir():
+        raise SystemExit(f"{folder}: a study folder with no finished run")
     return sorted(found, key=lambda r: r["seed"])
 
 
