@@ -174,29 +174,28 @@ def _with_gravity_loads(Q: dict, paths, chains) -> dict:
     return {s: with_wrenches(Q[s], W[s]) for s in Q}
 
 
-def _select_loaded(train, folds, seed, bench, quiet: bool):
-    with tqdm(
-        total=family_fits(min(folds, min(len(q) for q in train.values()))),
-        desc="cross-validation (joint groups)",
+def _fits_bar(total: int, desc: str, quiet: bool):
+    """The cross-validation's progress bar on stderr, one tick per fit (gone when done)."""
+    return tqdm(
+        total=total,
+        desc=desc,
         unit="fit",
         file=sys.stderr,
         leave=False,
         disable=True if quiet else None,
-    ) as bar:
+    )
+
+
+def _select_loaded(train, folds, seed, bench, quiet: bool):
+    total = family_fits(min(folds, min(len(q) for q in train.values())))
+    with _fits_bar(total, "cross-validation (joint groups)", quiet) as bar:
         return select_loaded(train, folds, seed, bench, bar.update)
 
 
 def _select(train, folds, seed, bench, J, quiet: bool = False) -> tuple[Method, dict]:
     candidates = noise_candidates(NOISE_GRID)
     total = (len(candidates) + 1) * min(folds, min(len(q) for q in train.values()))
-    with tqdm(
-        total=total,
-        desc="cross-validation",
-        unit="fit",
-        file=sys.stderr,
-        leave=False,
-        disable=True if quiet else None,
-    ) as bar:
+    with _fits_bar(total, "cross-validation", quiet) as bar:
         best, baseline, cvs = select_by_cv(
             train, candidates, folds, seed, bench=bench, J_manifold=J, progress=bar.update
         )
