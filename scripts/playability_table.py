@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections import Counter
 from pathlib import Path
 
 from planecal.campaign.folder import CampaignFolder
@@ -27,7 +26,8 @@ HELD_BAR = 0.90
 def reports(folder: Path) -> list[dict]:
     """The report of a campaign folder, or of every run of a study folder (its ``runs/*``),
     read through `CampaignFolder` (which checks each record's seal)."""
-    runs = [folder] if not (folder / "runs").is_dir() else sorted((folder / "runs").iterdir())
+    study = (folder / "runs").is_dir()
+    runs = sorted((folder / "runs").iterdir()) if study else [folder]
     found = []
     for run in runs:
         report = CampaignFolder(run).report()
@@ -35,7 +35,7 @@ def reports(folder: Path) -> list[dict]:
             print(f"{run}: no finished campaign (no report), left out", file=sys.stderr)
         else:
             found.append(report)
-    if not found and (folder / "runs").is_dir():
+    if not found and study:
         raise SystemExit(f"{folder}: a study folder with no finished run")
     return sorted(found, key=lambda r: r["seed"])
 
@@ -43,21 +43,19 @@ def reports(folder: Path) -> list[dict]:
 def row(report: dict) -> dict:
     """One run's playability figures."""
     e, v = report["experiment"], report["validation"]
-    reasons = Counter(e.get("failures") or {})  # played_failures: the same, of the played ones
     return {
         "scenario": report["scenario"]["name"],
         "seed": report["seed"],
         "attempted": e["attempted"],
         "true3": e["true_three_point"],
-        "reasons": dict(reasons),
+        "reasons": dict(e.get("failures") or {}),  # (played_failures: a part of these)
         "val_attempted": v["attempted"],
         "held": v["held_by_all"],
-        "val_failed": {m: v[m].get("failed") for m in ("nominal", "calibrated", "truth_floor")},
     }
 
 
 def table(rows: list[dict]) -> str:
-    """The markdown table of one folder's runs, with totals and the runs below the bars."""
+    """The markdown table of one scenario's runs, with totals and the runs below the bars."""
     out = [
         "| seed | contacts truly 3-point / attempted | % | failures "
         "| validation held by all / attempted | % |",

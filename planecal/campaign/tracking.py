@@ -91,8 +91,9 @@ TRACKING_ITERATIONS = 6
 end at 0.2 mrad (median, 0.6 at most) after these six: none reaches the tolerance below."""
 TRACKING_MAX_ITERATIONS = 12
 """Holds at most for a posture still beyond `TRACKING_LIMIT_RAD` after `TRACKING_ITERATIONS`
-while its corrections converge: on `paper` seed 101 (a seed nobody tuned on) a left posture
-at 1.01 mrad after six holds counted as not held; it holds with more."""
+while its corrections converge: on `paper` seed 101 (then a seed nobody had tuned on) a left
+posture at 1.01 mrad after six holds counted as not held; it holds after seven. On the fresh
+seeds since (`quick` 110-119, `paper` 110-112) it rescued none (docs/results/playability.md)."""
 TRACKING_TOLERANCE_RAD = 5e-5
 """Largest chain-joint tracking error [rad] at which the corrections stop."""
 TRACKING_LIMIT_RAD = 1e-3
